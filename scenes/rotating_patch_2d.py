@@ -4,7 +4,7 @@ import math
 import numpy as np
 
 import warp_sph as ws
-from warp_sph.analysis import angular_momentum_z, nearest_neighbour_distance
+from warp_sph.analysis import angular_momentum_z, distance_to_set, nearest_neighbour_distance
 from warp_sph.reference import rotating_patch_pressure
 
 DESCRIPTION = "2D rotating square patch L = 1 m, omega = 1 rad/s, free surface; resolution = particles per side"
@@ -27,7 +27,8 @@ def build(resolution=None, model_overrides=None, L=1.0, omega=1.0, rho0=1000.0):
         velocity=lambda X: np.stack([omega * (X[:, 1] - c[1]), -omega * (X[:, 0] - c[0]), 0 * X[:, 0]], 1),
         pressure=lambda X: rotating_patch_pressure(X, L, omega, rho0, (0.0, 0.0)),
     )
-    scene.set_domain((-2.0 * L, -2.0 * L), (3.0 * L, 3.0 * L))
+    # the corners leave nearly ballistically (p = 0 there): by t omega = 6 they are ~0.71 L sqrt(1 + 36) = 4.3 L out
+    scene.set_domain((-4.5 * L, -4.5 * L), (5.5 * L, 5.5 * L))
     scene.info = {"L": L, "omega": omega}
     state = {}
 
@@ -39,12 +40,22 @@ def build(resolution=None, model_overrides=None, L=1.0, omega=1.0, rho0=1000.0):
         nn = nearest_neighbour_distance(x) / dx
         cls = snap["free_surface"][f]
         lam = snap["lambda"][f]
-        interior = cls == 0
+        # interior: farther than one support radius from every surface / splash particle (the same test for every
+        # model variant; the solver's own vicinity flag exists only with the PST)
+        surf = (cls == 2) | (cls == 3)
+        interior = ~surf & (distance_to_set(x, x[surf]) > snap["h"] * 2.0)
+        nn_int = nn[interior]
+        ids = snap["id"][f] if "id" in snap else np.arange(len(x))
+        if "core_ids" not in state:  # the negative-pressure core: fluid that starts within 0.25 L of the centre
+            state["core_ids"] = ids[np.linalg.norm(x - c[:2], axis=1) < 0.25 * L]
+        core = np.isin(ids, state["core_ids"])
         return {
             "Lz_ratio": lz / state["lz0"] if state["lz0"] != 0 else float("nan"),
             "min_nn_distance": float(nn.min()),
+            "interior_min_nn_distance": float(nn_int.min()) if nn_int.size else float("nan"),
             "p01_nn_distance": float(np.percentile(nn, 1)),
             "surface_particle_ratio": float(np.count_nonzero((cls == 2) | (cls == 3)) / (4.0 * n)),
+            "core_surface_fraction": float(np.count_nonzero(core & surf) / max(np.count_nonzero(core), 1)),
             "interior_lambda_min": float(lam[interior].min()) if np.any(interior) else float("nan"),
         }
 

@@ -38,6 +38,21 @@ def nearest_neighbour_distance(x, chunk=2048):
     return out
 
 
+def distance_to_set(x, y, chunk=2048):
+    """Distance from each point of x to the nearest point of y (inf where y is empty; brute force in chunks)."""
+    x = np.asarray(x, dtype=np.float64)
+    y = np.asarray(y, dtype=np.float64)
+    out = np.full(len(x), np.inf)
+    if len(y) == 0:
+        return out
+    sy = np.sum(y * y, axis=1)
+    for s in range(0, len(x), chunk):
+        xs = x[s : s + chunk]
+        d2 = np.sum(xs * xs, axis=1)[:, None] + sy[None, :] - 2.0 * xs @ y.T
+        out[s : s + chunk] = np.sqrt(np.maximum(d2.min(axis=1), 0.0))
+    return out
+
+
 def linear_fit(x, y):
     """Least-squares y = a + b x; returns (a, b, R^2)."""
     x = np.asarray(x, np.float64)

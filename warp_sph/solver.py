@@ -214,3 +214,5 @@ class Solver:
         """Recompute derived fields (p, wall extrapolation, lambda, ||D||, free-surface class) for the current state,
         for output.  Does not change the trajectory: every stage recomputes them."""
         self.evaluate(reduce_stats=False, update_shift=True)
+        if not (self.cfg.pst and self.cfg.free_surface):
+            self.launch_free_surface()  # diagnostic only: the class is not used by a model without the PST

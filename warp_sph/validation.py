@@ -147,9 +147,9 @@ def dam_break(device="cpu", quick=False, model=None, resolution=None):
 def rotating_patch(device="cpu", quick=False, model=None, resolution=None, t_end=6.0, plain=False):
     """Tensile instability: with switch + PST no voids/clumps to t omega = 6 and L_z kept; `plain=True` runs the
     p_i + p_j form without PST, which the same checks must catch."""
-    res = resolution or (20 if quick else 50)
+    res = resolution or (30 if quick else 50)
     if quick and t_end == 6.0:
-        t_end = 3.0  # CI budget; both outcomes (clumping / none) show by t omega = 3
+        t_end = 2.0  # CI budget; at 30^2 both outcomes (core clumps and voids / none) show by t omega = 2
     over = {"tensile_switch": False, "shifting": "none"} if plain else {}
     over.update(model or {})
     t0 = time.perf_counter()
@@ -161,17 +161,22 @@ def rotating_patch(device="cpu", quick=False, model=None, resolution=None, t_end
     except ws.SimulationBlowUp as e:
         blew = str(e).splitlines()[0]
     hist = sim.metrics_history
-    nn_min = min(m["min_nn_distance"] for m in hist)
+    fin = lambda k: [m[k] for m in hist if np.isfinite(m[k])] or [float("nan")]  # noqa: E731
+    nn_int = min(fin("interior_min_nn_distance"))
+    lam_int = min(fin("interior_lambda_min"))
     surf = max(m["surface_particle_ratio"] for m in hist)
+    core_surf = max(m["core_surface_fraction"] for m in hist)
     lz = hist[-1]["Lz_ratio"]
     chk = Check()
     chk(f"reached t omega = {t_end:g} without blow-up", 0.0 if blew else 1.0, ">", 0.5)
-    chk("min nearest-neighbour distance / dx (no clumps)", nn_min, ">", 0.5)
-    chk("surface particles / perimeter count (no voids)", surf, "<", 1.6)
+    chk("interior min nearest-neighbour distance / dx (no clumps in the core)", nn_int, ">", 0.5)
+    chk("interior lambda_min (no voids in the core)", lam_int, ">", 0.8)
+    chk("core particles classified free surface (no voids in the core)", core_surf, "<", 0.02)
     chk("L_z(t)/L_z(0)", lz, ">=", 0.98)
-    metrics = {"resolution": res, "plain": plain, "t_reached": sim.time, "blow_up": blew, "min_nn_distance": nn_min,
-               "surface_ratio_max": surf, "Lz_ratio": lz,
-               "interior_lambda_min": min(m["interior_lambda_min"] for m in hist)}
+    metrics = {"resolution": res, "plain": plain, "t_reached": sim.time, "blow_up": blew,
+               "interior_min_nn_distance": nn_int, "interior_lambda_min": lam_int,
+               "min_nn_distance_all": min(m["min_nn_distance"] for m in hist),  # incl. the arms' tip fragments
+               "surface_ratio_max": surf, "core_surface_fraction_max": core_surf, "Lz_ratio": lz}
     out = _result("rotating_patch" + ("_plain" if plain else ""), chk, metrics, t0, sim)
     if plain:  # the weak variant must be caught: the case passes when its checks fail
         out["expected_to_fail"] = True

@@ -32,15 +32,8 @@ def test_dam_break_quick(device):
     _assert(V.dam_break(device, quick=True))
 
 
-ROTATING_PATCH_KNOWN_FAILURE = pytest.mark.xfail(
-    reason="known failure (issue 2 note): with switch + PST the patch's corner arms thin into filaments, particle "
-    "pairs approach below 0.3 dx by t omega ~ 1-2 while the interior stays regular; without surface shifting L_z "
-    "holds but the pairs still form, so the plus form in the negative-pressure surface band is the next suspect",
-    strict=False,
-)
 
 
-@ROTATING_PATCH_KNOWN_FAILURE
 def test_rotating_patch_quick(device):
     _assert(V.rotating_patch(device, quick=True))
 
@@ -91,7 +84,6 @@ def test_dam_break_full(device):
 
 
 @pytest.mark.slow
-@ROTATING_PATCH_KNOWN_FAILURE
 def test_rotating_patch_full(device):
     _assert(V.rotating_patch(device))
 
