@@ -3,7 +3,8 @@
     python benchmarks/bench_step.py --device cuda --sizes 1e5,1e6,8e6 --steps 20 --json out.json
 
 Prints, per size: fluid/total particles, ms per step, particle-steps/s (fluid particles x steps / s), neighbour
-interactions/s (fluid pair visits of the four fluid passes x stages / s), bytes per particle from Warp's device
+interactions/s (fluid pair visits of the two full passes, gradients and RHS, x stages / s; the
+free-surface passes visit neighbours only near the surface in the optimised path), bytes per particle from Warp's device
 allocator (CUDA mempool), and ms per pass (each pass launched alone, averaged).
 """
 from __future__ import annotations
@@ -55,15 +56,19 @@ def time_passes(solver, reps=5):
     return out
 
 
-def bench_size(n_target, device, steps, model=None):
+PATHS = {"reference": ws.Performance.reference, "optimised": ws.Performance}
+
+
+def bench_size(n_target, device, steps, model=None, path="optimised"):
     res = resolution_for(n_target)
     dev = resolve_device(device)
     mem0 = wp.get_mempool_used_mem_current(dev) if dev.is_cuda else 0
     scene = ws.scenes.load("dam_break_3d", resolution=res, model=model)
-    sim = ws.Simulation(scene, device=device, quiet=True, check_every=max(steps, 1))
+    perf = PATHS[path]()
+    sim = ws.Simulation(scene, device=device, quiet=True, check_every=max(steps, 1), performance=perf)
     wp.synchronize_device(dev)
     mem1 = wp.get_mempool_used_mem_current(dev) if dev.is_cuda else 0
-    sim.advance(3)  # compile + warm up
+    sim.advance(3)  # compile, capture the graph, first reorder, warm up
     wp.synchronize_device(dev)
     t = time.perf_counter()
     sim.advance(steps)
@@ -74,11 +79,14 @@ def bench_size(n_target, device, steps, model=None):
     nneigh = sim.solver.scratch.nneigh.numpy()
     pairs = float(nneigh[kind == 0].sum())
     stages = len(sim.solver.stages) + 1
-    fluid_passes = 4 if sim.solver.cfg.free_surface else 2
+    fluid_passes = 2  # the two full neighbour passes (gradients, rhs): the same count for every code path
     passes = time_passes(sim.solver)
     bpp = (mem1 - mem0) / sim.pset.n if dev.is_cuda else float("nan")
+    sim_perf = sim.performance
     del sim
     return {
+        "path": path,
+        "performance": {k: getattr(sim_perf, k) for k in ("reorder_every", "cuda_graph", "surface_scatter")},
         "target": n_target,
         "resolution": res,
         "fluid": nf,
@@ -97,6 +105,7 @@ def main(argv=None):
     ap.add_argument("--device", default="cuda" if "--cpu" not in (argv or sys.argv) else "cpu")
     ap.add_argument("--sizes", default="1e5,1e6,8e6", help="target fluid particle counts, comma separated")
     ap.add_argument("--steps", type=int, default=20)
+    ap.add_argument("--paths", default="reference,optimised", help="code paths to time, comma separated")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="Model overrides")
     ap.add_argument("--json", default=None, help="write results to this JSON file")
     a = ap.parse_args(argv)
@@ -108,20 +117,25 @@ def main(argv=None):
         model[k] = coerce_model_value(k, v)
     dev = resolve_device(a.device)
     rows = []
+    paths = a.paths.split(",")
+    bad = [p for p in paths if p not in PATHS]
+    if bad:
+        raise SystemExit(f"--paths: unknown path(s) {bad}; available: {list(PATHS)}")
     for s in a.sizes.split(","):
-        rows.append(bench_size(int(float(s)), a.device, a.steps, model))
-        r = rows[-1]
-        print(f"[bench] {r['fluid']:>10,d} fluid  {r['ms_per_step']:9.2f} ms/step  {r['particle_steps_per_s']:.3e} "
-              f"particle-steps/s  {r['interactions_per_s']:.3e} interactions/s  {r['bytes_per_particle']:.0f} B/particle",
-              flush=True)
+        for path in paths:
+            rows.append(bench_size(int(float(s)), a.device, a.steps, model, path))
+            r = rows[-1]
+            print(f"[bench] {path:<9} {r['fluid']:>10,d} fluid  {r['ms_per_step']:9.2f} ms/step  {r['particle_steps_per_s']:.3e} "
+                  f"particle-steps/s  {r['interactions_per_s']:.3e} interactions/s  {r['bytes_per_particle']:.0f} B/particle",
+                  flush=True)
     info = {"device": dev.alias, "card": dev.name, "warp": wp.__version__, "date": time.strftime("%Y-%m-%d"),
             "host": platform.node(), "model_overrides": model, "rows": rows}
     print(f"\ncard: {dev.name}   warp {wp.__version__}   scene dam_break_3d, RK4, float32")
-    hdr = f"{'fluid':>11} {'total':>11} {'ms/step':>9} {'p-steps/s':>10} {'inter/s':>10} {'nbrs':>5} {'B/p':>6}  ms per pass"
+    hdr = f"{'path':<9} {'fluid':>11} {'total':>11} {'ms/step':>9} {'p-steps/s':>10} {'inter/s':>10} {'nbrs':>5} {'B/p':>6}  ms per pass"
     print(hdr)
     for r in rows:
         pp = " ".join(f"{k}={v:.2f}" for k, v in r["ms_per_pass"].items())
-        print(f"{r['fluid']:>11,d} {r['total']:>11,d} {r['ms_per_step']:>9.2f} {r['particle_steps_per_s']:>10.3e} "
+        print(f"{r['path']:<9} {r['fluid']:>11,d} {r['total']:>11,d} {r['ms_per_step']:>9.2f} {r['particle_steps_per_s']:>10.3e} "
               f"{r['interactions_per_s']:>10.3e} {r['neighbours_mean']:>5.0f} {r['bytes_per_particle']:>6.0f}  {pp}")
     if a.json:
         with open(a.json, "w") as f:

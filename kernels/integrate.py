@@ -138,7 +138,7 @@ def compute_dt(
     prm: SPHParams,
     dt_fixed: float,
     dt_max: float,
-    t_target: wp.float64,
+    t_target: wp.array(dtype=wp.float64),
     time: wp.array(dtype=wp.float64),
     dt_arr: wp.array(dtype=float),
     dt_limits: wp.array(dtype=float),
@@ -163,7 +163,7 @@ def compute_dt(
     dt_limits[1] = dt_f
     dt_limits[2] = dt_v
     dt_limits[3] = dt_d
-    remaining = t_target - time[0]
+    remaining = t_target[0] - time[0]
     if remaining <= wp.float64(1.0e-6) * wp.float64(dt):
         dt = 0.0  # target reached: further steps of the batch are no-ops
     elif wp.float64(dt) > remaining:

@@ -84,6 +84,7 @@ class PassConfig:
     shift_walls_in_sum: bool = False  # wall particles in the PST sum (else fluid only + wall projection)
     shifting_terms_difference: bool = False  # C2/M2 in difference form (else the seed's sum form)
     surface_shift_zero: bool = True  # du = 0 for surface and vicinity particles (else projected)
+    surface_scatter: bool = True  # performance only: vicinity marked by the surface particles (see Performance)
 
 
 @lru_cache(maxsize=None)
@@ -108,6 +109,7 @@ def build_passes(cfg: PassConfig):
     SHIFT_WALLS = cfg.shift_walls_in_sum
     SHIFT_DIFF = cfg.shifting_terms_difference
     SURF_SHIFT_ZERO = cfg.surface_shift_zero
+    SCATTER = cfg.surface_scatter
     DET_MIN = 1.0e-3 if DIM == 2 else 1.0e-4
 
     # ------------------------------------------------------------------ eos
@@ -297,11 +299,15 @@ def build_passes(cfg: PassConfig):
         elif li < prm.lam_cand:
             cls = FS_SURFACE
             test = True
+        scan = bool(True)
+        if wp.static(SCATTER):
+            scan = test  # only candidates need the scan (the reference path visits every neighbour anyway)
         for img in range(wp.static(NIMG)):
-            use = bool(True)
+            use = scan
             shift = wp.vec3(0.0)
             if wp.static(PERIODIC):
-                use, shift = periodic_image(img + wp.static(IMG0), xi, prm)
+                if scan:
+                    use, shift = periodic_image(img + wp.static(IMG0), xi, prm)
             if use:
                 q = wp.hash_grid_query(grid, xi + shift, prm.R)
                 j = int(0)
@@ -315,6 +321,39 @@ def build_passes(cfg: PassConfig):
         if li < prm.lam_splash or nneigh[i] < prm.n_min_neigh:
             cls = FS_SPLASH
         fs_out[i] = cls
+
+    # ------------------------------------------------------------------ pass B2: vicinity, scattered (performance)
+    @wp.kernel(module="unique")
+    def mark_vicinity(
+        grid: wp.uint64,
+        x: wp.array(dtype=wp.vec3),
+        kind: wp.array(dtype=wp.int32),
+        prm: SPHParams,
+        fs: wp.array(dtype=wp.int32),
+    ):
+        # a surface or splash particle marks its interior fluid neighbours as vicinity (the same set as the
+        # neighbour search of pass C in the reference path).  Concurrent writes store the same value, and a
+        # thread reading its own class only asks "surface or splash?", which INTERIOR -> VICINITY never changes.
+        i = wp.tid()
+        if kind[i] != FLUID:
+            return
+        ci = fs[i]
+        if ci != FS_SURFACE and ci != FS_SPLASH:
+            return
+        xi = x[i]
+        for img in range(wp.static(NIMG)):
+            use = bool(True)
+            shift = wp.vec3(0.0)
+            if wp.static(PERIODIC):
+                use, shift = periodic_image(img + wp.static(IMG0), xi, prm)
+            if use:
+                q = wp.hash_grid_query(grid, xi + shift, prm.R)
+                j = int(0)
+                while wp.hash_grid_query_next(q, j):
+                    if j != i and kind[j] == FLUID:
+                        if fs[j] == FS_INTERIOR:
+                            if wp.length(x[j] - xi - shift) < prm.R:
+                                fs[j] = FS_VICINITY
 
     # ------------------------------------------------------------------ pass C: vicinity + du modification
     @wp.kernel(module="unique")
@@ -337,7 +376,7 @@ def build_passes(cfg: PassConfig):
         # that vector there, and the renormalised (Marrone) normal, a few degrees off it, left a large spurious
         # tangential shift (measured: corner vortices in the hydrostatic tank)
         n = nrm[i]
-        if cls == FS_INTERIOR:
+        if cls == FS_INTERIOR and wp.static(not SCATTER):
             for img in range(wp.static(NIMG)):
                 use = bool(True)
                 shift = wp.vec3(0.0)
@@ -506,5 +545,6 @@ def build_passes(cfg: PassConfig):
     P.gradients = gradients
     P.free_surface = free_surface
     P.shift = shift
+    P.mark_vicinity = mark_vicinity
     P.rhs = rhs
     return P

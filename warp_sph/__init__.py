@@ -8,10 +8,11 @@
 """
 from .errors import ConfigError, SimulationBlowUp, WarpSPHError
 from .model import Model
+from .performance import Performance
 from .scene import ParticleSet, Scene
 from .simulation import Simulation
 
 from . import scenes  # noqa: E402  (warp_sph.scenes, installed from scenes/)
 
-__all__ = ["Model", "Scene", "ParticleSet", "Simulation", "ConfigError", "SimulationBlowUp", "WarpSPHError", "scenes"]
+__all__ = ["Model", "Performance", "Scene", "ParticleSet", "Simulation", "ConfigError", "SimulationBlowUp", "WarpSPHError", "scenes"]
 __version__ = "0.1.0"

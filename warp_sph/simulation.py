@@ -16,6 +16,7 @@ from warp_sph.kernels.integrate import ERR_NAMES
 from .errors import ConfigError, SimulationBlowUp
 from .io.hdf5 import atomic_write_json, read_snapshot, write_snapshot
 from .model import Model
+from .performance import Performance
 from .scene import KIND_FLUID, ParticleSet, Scene
 from .solver import Solver
 
@@ -33,6 +34,12 @@ def init_warp(quiet=True):
             wp.config.quiet = True
         wp.init()
         _initialised = True
+
+
+def _positive_int(name, value):
+    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
+        raise ConfigError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
 
 
 def resolve_device(name: str):
@@ -100,7 +107,7 @@ class Simulation:
     """
 
     def __init__(self, scene, device="cpu", out_dir=None, quiet=False, restart=None, check_every=20,
-                 progress_interval=2.0):
+                 progress_interval=2.0, performance=None):
         self.device = resolve_device(device)
         if isinstance(scene, Scene):
             self.scene = scene
@@ -128,10 +135,18 @@ class Simulation:
         self.pset = pset
         self.quiet = quiet
         self.out_dir = out_dir
-        self.check_every = max(1, int(check_every))
+        self.check_every = _positive_int("check_every", check_every)
         self.progress_interval = progress_interval
+        if performance is None:
+            performance = Performance()
+        if not isinstance(performance, Performance):
+            raise ConfigError(f"performance must be a warp_sph.Performance, got {type(performance).__name__}")
+        self.performance = performance.resolved(self.device, self.check_every)
+        self.reorder_every = self.performance.reorder_every
+        self._last_reorder = None
         with wp.ScopedDevice(self.device):
-            self.solver = Solver(pset, self.device)
+            self.solver = Solver(pset, self.device, surface_scatter=self.performance.surface_scatter)
+        self.solver.use_graph = self.performance.cuda_graph
         sc = self.solver.scratch
         sc.time.assign(np.array([t0], np.float64))
         sc.step.assign(np.array([step0], np.int32))
@@ -205,8 +220,10 @@ class Simulation:
             target = next_out
             k = 1 if self._dt <= 0 else int(min(self.check_every, max(1, math.ceil((target - self._time) / self._dt))))
             with wp.ScopedDevice(self.device):
-                for _ in range(k):
-                    self.solver.step(target)
+                if target != self._target_on_device:
+                    self.solver.set_target(target)
+                    self._target_on_device = target
+                self.solver.run_steps(k)
             self._sync_and_check()
             now = _time.perf_counter()
             if not self.quiet and now - last_print > self.progress_interval:
@@ -270,17 +287,19 @@ class Simulation:
     def advance(self, n_steps: int, t_target: float = 1e30):
         """Advance exactly n_steps steps (no output), e.g. for benchmarks."""
         with wp.ScopedDevice(self.device):
+            self.solver.set_target(t_target)
+            self._target_on_device = t_target
             done = 0
             while done < n_steps:
                 k = min(self.check_every, n_steps - done)
-                for _ in range(k):
-                    self.solver.step(t_target)
+                self.solver.run_steps(k)
                 done += k
                 self._sync_and_check()
         return self
 
     # ------------------------------------------------------------------ checks
     _dt_last_nonzero = 0.0
+    _target_on_device = None
 
     def _sync_and_check(self):
         sc = self.solver.scratch
@@ -293,6 +312,10 @@ class Simulation:
         errs = sc.err_count.numpy()
         if np.any(errs > 0):
             self._blow_up(errs, sc.err_index.numpy())
+        if self.reorder_every > 0 and (self._last_reorder is None or self._step - self._last_reorder >= self.reorder_every):
+            with wp.ScopedDevice(self.device):
+                self.solver.reorder()  # a good state, so the backup below is taken in the new order
+            self._last_reorder = self._step
         self._save_backup()
 
     def _save_backup(self):
@@ -307,15 +330,16 @@ class Simulation:
     def _blow_up(self, errs, idx):
         st = self.solver.state
         x, v, rp = st.x.numpy(), st.v.numpy(), st.rhop.numpy()  # state at the end of the failed batch
+        pid = st.id.numpy()  # the arrays may be in grid order: report the particle's id
         rho0 = self.model.rho0
         dim = self.pset.dim
         lines, diag = [], {}
         for code, name in enumerate(ERR_NAMES):
             if errs[code] > 0:
                 i = int(idx[code])
-                diag[name] = {"count": int(errs[code]), "particle": i, "x": x[i, :dim].tolist(),
+                diag[name] = {"count": int(errs[code]), "particle": int(pid[i]), "x": x[i, :dim].tolist(),
                               "v": v[i, :dim].tolist(), "rho_ratio": float(1.0 + rp[i] / rho0)}
-                lines.append(f"  {name}: {errs[code]} particle(s); first #{i} at x={np.round(x[i,:dim],5).tolist()} "
+                lines.append(f"  {name}: {errs[code]} particle(s); first #{pid[i]} at x={np.round(x[i,:dim],5).tolist()} "
                              f"v={np.round(v[i,:dim],4).tolist()} rho/rho0={1.0 + rp[i]/rho0:.4f}")
         # restore the last good state and keep it on disk
         for dst, src in zip(self.solver.state.integrated(), self._backup):
@@ -347,8 +371,15 @@ class Simulation:
             self.solver.refresh()
         st, sc, ps = self.solver.state, self.solver.scratch, self.pset
         dim = ps.dim
-        x = st.x.numpy()
-        rp = st.rhop.numpy()
+        order = np.argsort(st.id.numpy(), kind="stable")  # back to the ParticleSet's order
+        get = lambda a: a.numpy()[order]  # noqa: E731
+        x = get(st.x)
+        rp = get(st.rhop)
+        fluid = get(st.kind) == KIND_FLUID
+
+        def fluid_only(a):
+            a[~fluid] = 0
+            return a
         snap = {
             "time": self._time,
             "step": self._step,
@@ -364,17 +395,19 @@ class Simulation:
             "n_wall": ps.n_wall,
             "x": x[:, :dim].copy(),
             "x_full": x,
-            "v": st.v.numpy()[:, :dim].copy(),
+            "v": get(st.v)[:, :dim].copy(),
             "rho": ps.model.rho0 + rp.astype(np.float64),
             "rho_perturbation": rp,
-            "p": st.p.numpy(),
-            "mass": st.mass.numpy(),
-            "kind": st.kind.numpy(),
-            "phase": st.phase.numpy(),
-            "lambda": sc.lam.numpy(),
-            "free_surface": sc.fs.numpy(),
-            "norm_D": sc.norm_D.numpy(),
-            "shift_velocity": sc.du.numpy()[:, :dim].copy(),
+            "p": get(st.p),
+            "mass": get(st.mass),
+            "kind": get(st.kind),
+            "id": get(st.id),
+            "phase": get(st.phase),
+            # fluid-only fields (0 at wall particles, whose scratch entries the passes never write)
+            "lambda": fluid_only(get(sc.lam)),
+            "free_surface": fluid_only(get(sc.fs)),
+            "norm_D": fluid_only(get(sc.norm_D)),
+            "shift_velocity": fluid_only(get(sc.du)[:, :dim].copy()),
         }
         return snap
 

@@ -3,12 +3,13 @@ beyond launch bookkeeping.  One step = per stage: grid build, EOS, walls, gradie
 RK update; the time step is computed on the device after the first RHS (no host synchronisation in the step)."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import warp as wp
 
-from warp_sph.kernels import integrate
+from warp_sph.kernels import integrate, reorder
 from warp_sph.kernels.kernel_fn import wendland_c2_alpha, wendland_c2_value
 from warp_sph.kernels.params import SPHParams
 from warp_sph.kernels.passes import (
@@ -102,11 +103,11 @@ def make_params(pset) -> SPHParams:
 class Solver:
     """Owns the kernels (compiled for the model's switches), the neighbour grid and the scratch arrays."""
 
-    def __init__(self, pset, device):
+    def __init__(self, pset, device, surface_scatter=True):
         self.pset = pset
         self.model = pset.model
         self.device = device
-        self.cfg = pass_config(pset)
+        self.cfg = dataclasses.replace(pass_config(pset), surface_scatter=bool(surface_scatter))
         self.passes = build_passes(self.cfg)
         self.prm = make_params(pset)
         self.n = pset.n
@@ -117,6 +118,8 @@ class Solver:
         self.stages, self.w_final = RK_TABLES[self.model.integrator]
         self.dt_fixed = float(self.model.dt or 0.0)
         self.dt_max = float(self.model.dt_max or 1.0e30)
+        self.use_graph = False  # set by the Simulation (CUDA only)
+        self._graph = None
 
     # ------------------------------------------------------------------ the passes of one stage (spec §9)
     def launch_grid(self):
@@ -147,6 +150,9 @@ class Solver:
 
     def launch_shift(self):
         st, sc = self.state, self.scratch
+        if self.cfg.surface_scatter:
+            wp.launch(self.passes.mark_vicinity, self.n, [self.grid.id, st.x, st.kind, self.prm, sc.fs],
+                      device=self.device)
         wp.launch(self.passes.shift, self.n,
                   [self.grid.id, st.x, st.kind, sc.nrm_raw, sc.wall_dir, self.prm, sc.fs, sc.du], device=self.device)
 
@@ -172,15 +178,22 @@ class Solver:
         self.launch_rhs(reduce_stats)
 
     # ------------------------------------------------------------------ one time step
-    def step(self, t_target: float):
-        """Advance one step, the step size chosen on the device and clamped so that time never passes t_target."""
+    def set_target(self, t_target: float):
+        """The time steps never pass (the next output time); a device array, so a captured step graph sees it."""
+        self.scratch.t_target.assign(np.array([t_target], np.float64))
+
+    def step(self, t_target: float | None = None):
+        """Advance one step, the step size chosen on the device and clamped so that time never passes the target
+        (set_target, or t_target here).  Launches only: no host synchronisation, no allocation (graph-capturable)."""
+        if t_target is not None:
+            self.set_target(t_target)
         st, sc, prm, n, dev = self.state, self.scratch, self.prm, self.n, self.device
         every = self.model.shifting_every_stage
         rk_arrays = [st.x, st.v, st.rhop, sc.x0, sc.v0, sc.rhop0, sc.acc_x, sc.acc_v, sc.acc_r]
         for s, (w, c) in enumerate(self.stages):
             self.evaluate(reduce_stats=(s == 0), update_shift=(every or s == 0))
             if s == 0:
-                self._compute_dt(t_target)
+                self._compute_dt()
             wp.launch(
                 integrate.rk_stage,
                 n,
@@ -190,7 +203,7 @@ class Solver:
         single = len(self.stages) == 0
         self.evaluate(reduce_stats=single, update_shift=(every or single))
         if single:
-            self._compute_dt(t_target)
+            self._compute_dt()
         wp.launch(
             integrate.rk_final,
             n,
@@ -201,14 +214,43 @@ class Solver:
         )
         wp.launch(integrate.advance_time, 1, [sc.dt, sc.time, sc.step], device=dev)
 
-    def _compute_dt(self, t_target):
+    def run_steps(self, k: int):
+        """k steps toward the target; on CUDA with use_graph, one captured CUDA graph per step (captured on first
+        use; the arrays it reads keep their addresses, the reorder copies in place)."""
+        if self.use_graph and self.device.is_cuda:
+            if self._graph is None:
+                with wp.ScopedCapture(device=self.device, force_module_load=True) as cap:
+                    self.step()
+                self._graph = cap.graph
+            for _ in range(k):
+                wp.capture_launch(self._graph)
+        else:
+            for _ in range(k):
+                self.step()
+
+    def _compute_dt(self):
         sc = self.scratch
         wp.launch(
             integrate.compute_dt,
             1,
-            [sc.stats, self.prm, self.dt_fixed, self.dt_max, wp.float64(t_target), sc.time, sc.dt, sc.dt_limits],
+            [sc.stats, self.prm, self.dt_fixed, self.dt_max, sc.t_target, sc.time, sc.dt, sc.dt_limits],
             device=self.device,
         )
+
+    # ------------------------------------------------------------------ memory order (issue 3)
+    def reorder(self):
+        """Permute every per-particle array into the hash grid's cell order (the physics does not change: sums
+        only change order).  Between steps only: it uses the RK scratch arrays, dead there, as buffers."""
+        st, sc, n, dev = self.state, self.scratch, self.n, self.device
+        self.launch_grid()
+        wp.launch(reorder.grid_order, n, [self.grid.id, sc.perm], device=dev)
+        tmp = {"vec3": (reorder.gather_vec3, sc.acc_x), "float": (reorder.gather_float, sc.acc_r),
+               "int": (reorder.gather_int, sc.nneigh)}
+        for dtype, arrays in st.permuted().items():
+            kern, buf = tmp[dtype]
+            for a in arrays:
+                wp.launch(kern, n, [a, sc.perm, buf], device=dev)
+                wp.copy(a, buf)
 
     def refresh(self):
         """Recompute derived fields (p, wall extrapolation, lambda, ||D||, free-surface class) for the current state,

@@ -11,6 +11,8 @@ class ParticleState:
     Integrated fields: x (position), v (velocity), rhop (rho - rho0, float32 perturbation).
     Static per particle: mass, kind (0 fluid, 1 free-slip wall, 2 no-slip wall, 3 inlet, 4 outlet), phase.
     Per stage (derived): p (pressure), v_ext (wall velocity extrapolated for viscous/gradient terms).
+    id: the particle's index in the ParticleSet.  The solver may reorder the arrays physically by grid cell
+    (Solver.reorder); output is always given back in id order.
     """
 
     def __init__(self, pset, device):
@@ -28,14 +30,15 @@ class ParticleState:
         self.v_ext = a(pset.v, wp.vec3)
         wm = pset.wall_mirror if pset.wall_mirror is not None else np.zeros((n, 3), np.float32)
         self.wall_mirror = a(wm, wp.vec3)
+        self.id = a(np.arange(n, dtype=np.int32), wp.int32)
+
+    def permuted(self):
+        """Per-particle arrays that carry state across steps (all permuted together by a reorder)."""
+        return {"vec3": [self.x, self.v, self.wall_mirror], "float": [self.rhop, self.mass],
+                "int": [self.kind, self.phase, self.id]}
 
     def integrated(self):
         return (self.x, self.v, self.rhop)
-
-    def load(self, x, v, rhop):
-        self.x.assign(np.asarray(x, np.float32))
-        self.v.assign(np.asarray(v, np.float32))
-        self.rhop.assign(np.asarray(rhop, np.float32))
 
 
 class Scratch:
@@ -65,6 +68,8 @@ class Scratch:
         self.dt = wp.zeros(1, dtype=float, device=device)
         self.dt_limits = wp.zeros(4, dtype=float, device=device)
         self.time = wp.zeros(1, dtype=wp.float64, device=device)
+        self.t_target = wp.zeros(1, dtype=wp.float64, device=device)  # the next output time (steps never pass it)
+        self.perm = wp.zeros(n, dtype=wp.int32, device=device)  # reorder permutation
         self.step = wp.zeros(1, dtype=wp.int32, device=device)
         self.err_count = wp.zeros(3, dtype=wp.int32, device=device)
         self.err_index = wp.full(3, 2**31 - 1, dtype=wp.int32, device=device)

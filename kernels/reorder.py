@@ -1,0 +1,29 @@
+"""Physical reordering of the particle arrays by hash-grid cell (issue 3): after it, the particles of one cell, and
+of neighbouring cells along x, sit next to each other in memory, so the neighbour loops read contiguous lines.
+wp.HashGrid sorts only an index list; these kernels apply that order to the arrays themselves."""
+import warp as wp
+
+
+@wp.kernel
+def grid_order(grid: wp.uint64, perm: wp.array(dtype=wp.int32)):
+    # perm[k] = index of the particle at position k of the grid's cell-sorted list
+    k = wp.tid()
+    perm[k] = wp.hash_grid_point_id(grid, k)
+
+
+@wp.kernel
+def gather_vec3(src: wp.array(dtype=wp.vec3), perm: wp.array(dtype=wp.int32), dst: wp.array(dtype=wp.vec3)):
+    k = wp.tid()
+    dst[k] = src[perm[k]]
+
+
+@wp.kernel
+def gather_float(src: wp.array(dtype=float), perm: wp.array(dtype=wp.int32), dst: wp.array(dtype=float)):
+    k = wp.tid()
+    dst[k] = src[perm[k]]
+
+
+@wp.kernel
+def gather_int(src: wp.array(dtype=wp.int32), perm: wp.array(dtype=wp.int32), dst: wp.array(dtype=wp.int32)):
+    k = wp.tid()
+    dst[k] = src[perm[k]]

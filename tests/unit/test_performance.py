@@ -1,0 +1,70 @@
+"""Performance settings (issue 3) must not change the physics: the surface scatter, the physical reorder by grid
+cell and the CUDA graph give the reference path's particle fields (bitwise where the summation order is the same,
+else within float32 round-off), and output stays in particle-id order."""
+import numpy as np
+import pytest
+
+import warp_sph as ws
+
+FIELDS = ("x", "v", "rho_perturbation", "p", "free_surface", "shift_velocity", "lambda")
+
+
+def _run(scene_name, res, perf, device, steps=30, **scene_kw):
+    scene = ws.scenes.load(scene_name, resolution=res, **scene_kw)
+    sim = ws.Simulation(scene, device=device, quiet=True, performance=perf, check_every=5)
+    sim.advance(steps)
+    return sim, sim.snapshot()
+
+
+def _close(a, b, what):
+    for k in FIELDS:
+        scale = max(float(np.abs(a[k]).max()), 1e-30)
+        err = float(np.abs(a[k].astype(np.float64) - b[k].astype(np.float64)).max())
+        # float32 round-off grown over 30 steps; a wrong permutation gives O(1) differences
+        assert err <= 1e-4 * scale, f"{what}: {k} differs by {err:.3g} (scale {scale:.3g})"
+
+
+@pytest.mark.parametrize("scene_name,res", [("dam_break_2d", 10), ("taylor_green_2d", 16)])
+def test_optimised_path_matches_reference(scene_name, res, device):
+    ref_sim, ref = _run(scene_name, res, ws.Performance.reference(), device)
+    opt_sim, opt = _run(scene_name, res, ws.Performance(reorder_every=5), device)
+    assert not np.array_equal(opt_sim.solver.state.id.numpy(), np.arange(opt_sim.pset.n)), "reorder did nothing"
+    assert np.array_equal(opt["id"], np.arange(opt_sim.pset.n))  # output in id order
+    for k in ("kind", "mass", "phase"):
+        assert np.array_equal(ref[k], opt[k]), k
+    assert np.count_nonzero(ref["free_surface"] == 1) > 0 or scene_name == "taylor_green_2d"  # vicinity exercised
+    _close(ref, opt, scene_name)
+
+
+def test_surface_scatter_is_bitwise_on_cpu():
+    _, ref = _run("dam_break_2d", 10, ws.Performance.reference(), "cpu")
+    _, sca = _run("dam_break_2d", 10, ws.Performance(reorder_every=0, surface_scatter=True), "cpu")
+    for k in FIELDS:
+        assert np.array_equal(ref[k], sca[k]), k
+
+
+def test_blow_up_restores_reordered_state(tmp_path):
+    # a reorder between checks must keep the last-good backup consistent with the static arrays (mass, kind)
+    out = []
+    for perf in (ws.Performance.reference(), ws.Performance(reorder_every=1)):
+        scene = ws.scenes.load("dam_break_2d", resolution=10, model={"rho_ratio_bounds": (0.99, 1.01)})
+        sim = ws.Simulation(scene, device="cpu", quiet=True, performance=perf, check_every=2)
+        with pytest.raises(ws.SimulationBlowUp) as e:
+            sim.run(t_end=0.5)
+        assert "#" in str(e.value) and sim.step_count > 2
+        out.append((sim.step_count, sim.snapshot()))
+    (s_ref, ref), (s_opt, opt) = out
+    assert s_ref == s_opt
+    assert np.array_equal(opt["id"], np.arange(len(opt["id"])))
+    for k in ("mass", "kind"):
+        assert np.array_equal(ref[k], opt[k]), k
+    for k in ("x", "v", "rho_perturbation"):  # 2.5k steps: summation order changes by the reorder, round-off only
+        assert np.abs(ref[k] - opt[k]).max() <= 1e-5 * np.abs(ref[k]).max(), k
+
+
+@pytest.mark.parametrize("bad", [dict(reorder_every=-1), dict(reorder_every=1.5), dict(cuda_graph="yes"),
+                                 dict(surface_scatter=None)])
+def test_bad_performance_settings(bad):
+    with pytest.raises(ws.ConfigError) as e:
+        ws.Performance(**bad)
+    assert next(iter(bad)) in str(e.value)

@@ -1,0 +1,42 @@
+"""Performance settings (issue 3).  None of them changes the model: results differ only by summation order."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ConfigError
+
+
+@dataclass(frozen=True)
+class Performance:
+    """reorder_every: permute the particle arrays into hash-grid cell order every this many steps (at the next host
+    check; 0 = never; None = every check on CUDA, never on the CPU, where it buys little and a run stays bitwise
+    reproducible across restarts).  cuda_graph: replay each step as one captured CUDA graph (None = on for CUDA).
+    surface_scatter: surface particles mark their neighbours as free-surface vicinity (a loop over the few surface
+    particles) instead of every particle searching its neighbours for a surface one; interior particles skip the
+    free-surface scan."""
+
+    reorder_every: int | None = None
+    cuda_graph: bool | None = None
+    surface_scatter: bool = True
+
+    @classmethod
+    def reference(cls) -> "Performance":
+        """The unoptimised reference path the benchmarks compare against."""
+        return cls(reorder_every=0, cuda_graph=False, surface_scatter=False)
+
+    def __post_init__(self):
+        r = self.reorder_every
+        if r is not None and (not isinstance(r, (int, np.integer)) or isinstance(r, bool) or r < 0):
+            raise ConfigError(f"Performance.reorder_every must be an integer >= 0 (0 = never) or None, got {r!r}")
+        if self.cuda_graph not in (None, True, False):
+            raise ConfigError(f"Performance.cuda_graph must be True, False or None, got {self.cuda_graph!r}")
+        if self.surface_scatter not in (True, False):
+            raise ConfigError(f"Performance.surface_scatter must be True or False, got {self.surface_scatter!r}")
+
+    def resolved(self, device, check_every: int) -> "Performance":
+        """The settings with the device defaults filled in."""
+        r = self.reorder_every if self.reorder_every is not None else (check_every if device.is_cuda else 0)
+        g = bool(device.is_cuda) if self.cuda_graph is None else (self.cuda_graph and device.is_cuda)
+        return Performance(reorder_every=int(r), cuda_graph=g, surface_scatter=self.surface_scatter)
