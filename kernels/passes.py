@@ -84,6 +84,7 @@ class PassConfig:
     shift_walls_in_sum: bool = False  # wall particles in the PST sum (else fluid only + wall projection)
     shifting_terms_difference: bool = False  # C2/M2 in difference form (else the seed's sum form)
     surface_shift_zero: bool = True  # du = 0 for surface and vicinity particles (else projected)
+    store_renormalisation: bool = False  # write L_i out (diagnostics and tests; 36 B per particle)
     surface_scatter: bool = True  # performance only: vicinity marked by the surface particles (see Performance)
 
 
@@ -110,6 +111,7 @@ def build_passes(cfg: PassConfig):
     SHIFT_DIFF = cfg.shifting_terms_difference
     SURF_SHIFT_ZERO = cfg.surface_shift_zero
     SCATTER = cfg.surface_scatter
+    STORE_L = cfg.store_renormalisation
     DET_MIN = 1.0e-3 if DIM == 2 else 1.0e-4
 
     # ------------------------------------------------------------------ eos
@@ -246,7 +248,8 @@ def build_passes(cfg: PassConfig):
         else:
             lam = min_eigenvalue_3d(M)
         L = guarded_inverse(M, lam, wp.static(DET_MIN), 0.1)
-        L_out[i] = L
+        if wp.static(STORE_L):
+            L_out[i] = L
         lam_out[i] = lam
         nrm = -(L * sgw)  # Marrone normal, points out of the fluid (spec §4.3)
         ln = wp.length(nrm)

@@ -103,17 +103,18 @@ def make_params(pset) -> SPHParams:
 class Solver:
     """Owns the kernels (compiled for the model's switches), the neighbour grid and the scratch arrays."""
 
-    def __init__(self, pset, device, surface_scatter=True):
+    def __init__(self, pset, device, surface_scatter=True, store_renormalisation=False):
         self.pset = pset
         self.model = pset.model
         self.device = device
-        self.cfg = dataclasses.replace(pass_config(pset), surface_scatter=bool(surface_scatter))
+        self.cfg = dataclasses.replace(pass_config(pset), surface_scatter=bool(surface_scatter),
+                                       store_renormalisation=bool(store_renormalisation))
         self.passes = build_passes(self.cfg)
         self.prm = make_params(pset)
         self.n = pset.n
         self.has_walls = pset.n_wall > 0
         self.state = ParticleState(pset, device)
-        self.scratch = Scratch(self.n, device)
+        self.scratch = Scratch(self.n, device, store_renormalisation)
         self.grid = NeighbourGrid(pset.domain_lo, pset.domain_hi, self.prm.R, pset.dim, self.n, device)
         self.stages, self.w_final = RK_TABLES[self.model.integrator]
         self.dt_fixed = float(self.model.dt or 0.0)

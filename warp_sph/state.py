@@ -32,6 +32,12 @@ class ParticleState:
         self.wall_mirror = a(wm, wp.vec3)
         self.id = a(np.arange(n, dtype=np.int32), wp.int32)
 
+    def load(self, x, v, rhop):
+        """Overwrite the integrated fields (arrays in the current particle order, see id)."""
+        self.x.assign(np.asarray(x, np.float32))
+        self.v.assign(np.asarray(v, np.float32))
+        self.rhop.assign(np.asarray(rhop, np.float32))
+
     def permuted(self):
         """Per-particle arrays that carry state across steps (all permuted together by a reorder)."""
         return {"vec3": [self.x, self.v, self.wall_mirror], "float": [self.rhop, self.mass],
@@ -44,9 +50,9 @@ class ParticleState:
 class Scratch:
     """Per-stage derived fields and RK storage (allocated once; no allocation in the step loop)."""
 
-    def __init__(self, n, device):
+    def __init__(self, n, device, store_renormalisation=False):
         z = lambda dt: wp.zeros(n, dtype=dt, device=device)  # noqa: E731
-        self.L = z(wp.mat33)
+        self.L = wp.zeros(n if store_renormalisation else 1, dtype=wp.mat33, device=device)  # L_i (diagnostic)
         self.lam = z(float)
         self.nrm = z(wp.vec3)
         self.nrm_raw = z(wp.vec3)

@@ -356,7 +356,7 @@ def test_gradient_lattice_moment_is_identity(dim, hdx):
 def _solver(pset):
     from warp_sph.solver import Solver
 
-    return Solver(pset, wp.get_device("cpu"))
+    return Solver(pset, wp.get_device("cpu"), store_renormalisation=True)
 
 
 def _periodic_scene(dim, n_per_side, periodic_y=True):
