@@ -74,6 +74,7 @@ def rk_stage(
 @wp.kernel
 def rk_final(
     kind: wp.array(dtype=wp.int32),
+    phase: wp.array(dtype=wp.int32),
     du: wp.array(dtype=wp.vec3),
     drho_dt: wp.array(dtype=float),
     dv_dt: wp.array(dtype=wp.vec3),
@@ -118,7 +119,7 @@ def rk_final(
         wp.atomic_add(err_count, ERR_NAN, 1)
         wp.atomic_min(err_index, ERR_NAN, i)
     else:
-        ratio = 1.0 + rn / prm.rho0
+        ratio = 1.0 + rn / prm.ph_rho0[phase[i]]  # the particle's own phase
         if ratio < prm.rho_ratio_min or ratio > prm.rho_ratio_max:
             wp.atomic_add(err_count, ERR_DENSITY, 1)
             wp.atomic_min(err_index, ERR_DENSITY, i)
@@ -145,7 +146,7 @@ def compute_dt(
 ):
     """Adaptive Delta t (spec §7): acoustic, force, viscous and delta-diffusion limits; clamped to hit t_target."""
     h = prm.h
-    dt_ac = prm.cfl_ac * h / (prm.c0 + stats[0])
+    dt_ac = prm.cfl_ac * h / (prm.c0_max + stats[0])  # fastest phase (spec §5.2)
     dt_f = float(1.0e30)
     if stats[1] > 0.0:
         dt_f = prm.cfl_force * wp.sqrt(h / stats[1])

@@ -37,6 +37,14 @@ class SPHParams:
     cfl_force: float
     cfl_visc: float
     cfl_delta: float
+    # per-phase constants (component = phase id; phase 0 = rho0, c0, gamma, mu above)
+    ph_rho0: wp.vec4
+    ph_c0: wp.vec4
+    ph_gamma: wp.vec4
+    ph_mu: wp.vec4
+    c0_max: float  # largest c0 of all phases (time step)
+    smag_l2: float  # (C_S l)^2: mu^T_i = rho0_chi (C_S l)^2 ||D_i||
+    eps_int: float  # interface repulsion eps_chi (seed eq. 6)
 
 # particle kinds (ParticleState.kind)
 FLUID = wp.constant(0)

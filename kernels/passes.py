@@ -28,6 +28,7 @@ from .shifting import (
     min_eigenvalue_2d,
     min_eigenvalue_3d,
     shift_free_surface_projection,
+    shift_interface_projection,
     shift_limiter,
     shift_wall_projection,
     sun2019_shift_term,
@@ -38,6 +39,7 @@ from .terms import (
     continuity_shifting_flux,
     continuity_shifting_flux_difference,
     delta_les_diffusion,
+    interface_repulsion,
     harmonic_mean,
     les_delta_coefficient,
     les_density_viscosity,
@@ -84,6 +86,7 @@ class PassConfig:
     shift_walls_in_sum: bool = False  # wall particles in the PST sum (else fluid only + wall projection)
     shifting_terms_difference: bool = False  # C2/M2 in difference form (else the seed's sum form)
     surface_shift_zero: bool = True  # du = 0 for surface and vicinity particles (else projected)
+    multiphase: bool = False  # phase-restricted sums, per-phase EOS, interface force (spec §1.2)
     store_renormalisation: bool = False  # write L_i out (diagnostics and tests; 36 B per particle)
     surface_scatter: bool = True  # performance only: vicinity marked by the surface particles (see Performance)
 
@@ -112,14 +115,20 @@ def build_passes(cfg: PassConfig):
     SURF_SHIFT_ZERO = cfg.surface_shift_zero
     SCATTER = cfg.surface_scatter
     STORE_L = cfg.store_renormalisation
+    MULTI = cfg.multiphase
     DET_MIN = 1.0e-3 if DIM == 2 else 1.0e-4
 
     # ------------------------------------------------------------------ eos
     @wp.kernel(module="unique")
-    def eos(kind: wp.array(dtype=wp.int32), rhop: wp.array(dtype=float), p: wp.array(dtype=float), prm: SPHParams):
+    def eos(kind: wp.array(dtype=wp.int32), phase: wp.array(dtype=wp.int32), rhop: wp.array(dtype=float),
+            p: wp.array(dtype=float), prm: SPHParams):
         i = wp.tid()
         if kind[i] == FLUID:
-            p[i] = tait_pressure(rhop[i], prm.rho0, prm.c0, prm.gamma)
+            if wp.static(MULTI):
+                c = phase[i]  # per-phase Tait EOS (spec §5.1)
+                p[i] = tait_pressure(rhop[i], prm.ph_rho0[c], prm.ph_c0[c], prm.ph_gamma[c])
+            else:
+                p[i] = tait_pressure(rhop[i], prm.rho0, prm.c0, prm.gamma)
 
     # ------------------------------------------------------------------ walls (Adami 2012, spec §8.1)
     @wp.kernel(module="unique")
@@ -129,6 +138,7 @@ def build_passes(cfg: PassConfig):
         v: wp.array(dtype=wp.vec3),
         rhop: wp.array(dtype=float),
         kind: wp.array(dtype=wp.int32),
+        phase: wp.array(dtype=wp.int32),
         p: wp.array(dtype=float),
         v_ext: wp.array(dtype=wp.vec3),
         prm: SPHParams,
@@ -157,6 +167,8 @@ def build_passes(cfg: PassConfig):
                         if r < prm.R:
                             W = wendland_c2(r, prm.h, prm.alpha)
                             rho_j = prm.rho0 + rhop[j]
+                            if wp.static(MULTI):
+                                rho_j = prm.ph_rho0[phase[j]] + rhop[j]
                             # r_wf = r_w - r_f = -x_ji
                             sp += (p[j] - rho_j * wp.dot(g_minus_a, x_ji)) * W
                             su += v[j] * W
@@ -185,8 +197,11 @@ def build_passes(cfg: PassConfig):
         rhop: wp.array(dtype=float),
         mass: wp.array(dtype=float),
         kind: wp.array(dtype=wp.int32),
+        phase: wp.array(dtype=wp.int32),
+        p: wp.array(dtype=float),
         prm: SPHParams,
         update_shift: int,
+        other_dir_out: wp.array(dtype=wp.vec3),
         L_out: wp.array(dtype=wp.mat33),
         lam_out: wp.array(dtype=float),
         nrm_out: wp.array(dtype=wp.vec3),
@@ -210,6 +225,11 @@ def build_passes(cfg: PassConfig):
         dus = wp.vec3(0.0)
         swall = wp.vec3(0.0)
         nn = int(0)
+        ci = int(0)
+        Mchi = wp.mat33(0.0)  # M over the own phase and the walls (for <grad rho>^L, spec §2)
+        other = wp.vec3(0.0)  # sum over the other phase of grad W V: points towards the interface
+        if wp.static(MULTI):
+            ci = phase[i]
         for img in range(wp.static(NIMG)):
             use = bool(True)
             shift = wp.vec3(0.0)
@@ -223,12 +243,27 @@ def build_passes(cfg: PassConfig):
                     r = wp.length(x_ji)
                     if r < prm.R and r > 1.0e-9 * prm.h:
                         kj = kind[j]
-                        V_j = mass[j] / (prm.rho0 + rhop[j])
+                        rho0_j = prm.rho0
+                        if wp.static(MULTI):
+                            rho0_j = prm.ph_rho0[phase[j]]  # walls carry phase 0
+                        V_j = mass[j] / (rho0_j + rhop[j])
                         gW = wendland_c2_grad(x_ji, r, prm.h, prm.alpha)
                         nn += 1
-                        M += renormalisation_matrix_term(x_ji, gW, V_j)
+                        Mt = renormalisation_matrix_term(x_ji, gW, V_j)
+                        M += Mt
                         sgw += gW * V_j
-                        if wp.static(NEED_GRAD_RHO):
+                        if wp.static(MULTI):
+                            if kj == FLUID and phase[j] != ci:
+                                other += gW * V_j
+                            else:
+                                if wp.static(NEED_GRAD_RHO):
+                                    Mchi += Mt
+                                    drj = rhop[j] - rpi
+                                    if kj != FLUID:  # the wall's density in this particle's phase, from p_w
+                                        drj = tait_density_perturbation(p[j], prm.ph_rho0[ci], prm.ph_c0[ci],
+                                                                        prm.ph_gamma[ci]) - rpi
+                                    grho += gW * (drj * V_j)
+                        elif wp.static(NEED_GRAD_RHO):
                             grho += gW * ((rhop[j] - rpi) * V_j)
                         if wp.static(NEED_D):
                             uj = v[j]
@@ -263,7 +298,17 @@ def build_passes(cfg: PassConfig):
             nrm_raw_out[i] = nrm
         nneigh_out[i] = nn
         if wp.static(NEED_GRAD_RHO):
-            grad_rho_out[i] = L * grho
+            if wp.static(MULTI):
+                if wp.static(DIM == 2):
+                    Mchi[2, 2] = 1.0
+                    lam_chi = min_eigenvalue_2d(Mchi)
+                else:
+                    lam_chi = min_eigenvalue_3d(Mchi)
+                grad_rho_out[i] = guarded_inverse(Mchi, lam_chi, wp.static(DET_MIN), 0.1) * grho
+            else:
+                grad_rho_out[i] = L * grho
+        if wp.static(MULTI):
+            other_dir_out[i] = other
         if wp.static(NEED_D):
             if wp.static(RENORM):
                 G = G * wp.transpose(L)
@@ -272,6 +317,8 @@ def build_passes(cfg: PassConfig):
             if update_shift != 0:
                 du = dus * (-prm.pst_coef)  # spec §4.1: du* = -Ma (2h) c0 sum[...]
                 if wp.static(not FS):
+                    if wp.static(MULTI):
+                        du = shift_interface_projection(du, other)
                     du = shift_limiter(shift_wall_projection(du, swall), prm.du_max)
                 du_out[i] = du
                 wall_dir_out[i] = swall
@@ -366,6 +413,7 @@ def build_passes(cfg: PassConfig):
         kind: wp.array(dtype=wp.int32),
         nrm: wp.array(dtype=wp.vec3),
         wall_dir: wp.array(dtype=wp.vec3),
+        other_dir: wp.array(dtype=wp.vec3),
         prm: SPHParams,
         fs: wp.array(dtype=wp.int32),
         du: wp.array(dtype=wp.vec3),
@@ -401,6 +449,8 @@ def build_passes(cfg: PassConfig):
         if wp.static(SURF_SHIFT_ZERO):
             if cls != FS_INTERIOR:
                 dui = wp.vec3(0.0)  # no shifting within one support of the free surface (spec §4.3, [TP] variant)
+        if wp.static(MULTI):
+            dui = shift_interface_projection(dui, other_dir[i])
         du[i] = shift_limiter(shift_wall_projection(dui, wall_dir[i]), prm.du_max)
         # neighbours only test fs for SURFACE/SPLASH, which this write (INTERIOR -> VICINITY) never sets: no race
         fs[i] = cls
@@ -416,6 +466,7 @@ def build_passes(cfg: PassConfig):
         mass: wp.array(dtype=float),
         p: wp.array(dtype=float),
         kind: wp.array(dtype=wp.int32),
+        phase: wp.array(dtype=wp.int32),
         grad_rho: wp.array(dtype=wp.vec3),
         norm_D: wp.array(dtype=float),
         du: wp.array(dtype=wp.vec3),
@@ -433,7 +484,14 @@ def build_passes(cfg: PassConfig):
         xi = x[i]
         ui = v[i]
         rpi = rhop[i]
-        rho_i = prm.rho0 + rpi
+        ci = int(0)
+        rho0_i = prm.rho0
+        mu_i = prm.mu
+        if wp.static(MULTI):
+            ci = phase[i]
+            rho0_i = prm.ph_rho0[ci]
+            mu_i = prm.ph_mu[ci]
+        rho_i = rho0_i + rpi
         pi = p[i]
         dui = wp.vec3(0.0)
         if wp.static(PST):
@@ -446,6 +504,8 @@ def build_passes(cfg: PassConfig):
             nd_i = norm_D[i]
         nu_d_i = les_density_viscosity(prm.nu_delta_coef, nd_i)
         mu_t_i = smagorinsky_viscosity(prm.mu_t_coef, nd_i)
+        if wp.static(MULTI):
+            mu_t_i = smagorinsky_viscosity(rho0_i * prm.smag_l2, nd_i)  # rho0_chi (C_S l)^2 ||D||
         use_switch = bool(wp.static(SWITCH))
         p_own = pi  # p_i as it enters F^p_ij
         if wp.static(SURF_MODE != 0):
@@ -473,6 +533,12 @@ def build_passes(cfg: PassConfig):
                         kj = kind[j]
                         fluid_j = kj == FLUID
                         rho_j = prm.rho0 + rhop[j]
+                        same = bool(True)  # j in F_chi or B (spec §1.2)
+                        cj = int(0)
+                        if wp.static(MULTI):
+                            cj = phase[j]
+                            rho_j = prm.ph_rho0[cj] + rhop[j]
+                            same = (not fluid_j) or cj == ci
                         V_j = mass[j] / rho_j
                         gW = wendland_c2_grad(x_ji, r, prm.h, prm.alpha)
                         uj = v[j]  # walls: prescribed wall velocity (spec §8.1)
@@ -485,15 +551,20 @@ def build_passes(cfg: PassConfig):
                         # C2, M2, M3 run over the phase and the walls (du_w = 0), so that near a wall they
                         # pair with the wall part of C1 (spec §1.2: "optionally + B", as [TP] does)
                         if wp.static(SHIFT_TERMS):
-                            if wp.static(SHIFT_DIFF):
-                                drho += continuity_shifting_flux_difference(rho_i, dui, rho_j, duj, gW, V_j)
-                                force += shifting_momentum_flux_difference(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
-                            else:
-                                drho += continuity_shifting_flux(rho_i, dui, rho_j, duj, gW, V_j)
-                                force += shifting_momentum_flux(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
+                            if same:  # C2 and M2 run over the own phase (and walls) only
+                                if wp.static(SHIFT_DIFF):
+                                    drho += continuity_shifting_flux_difference(rho_i, dui, rho_j, duj, gW, V_j)
+                                    force += shifting_momentum_flux_difference(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
+                                else:
+                                    drho += continuity_shifting_flux(rho_i, dui, rho_j, duj, gW, V_j)
+                                    force += shifting_momentum_flux(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
                         if wp.static(M3):
-                            force += shifting_momentum_divergence(rho_i, ui, duj - dui, gW, V_j)
-                        if fluid_j:
+                            if same:
+                                force += shifting_momentum_divergence(rho_i, ui, duj - dui, gW, V_j)
+                        if wp.static(MULTI):
+                            if not same:  # seed eq. (6): repulsion between the phases (Q3)
+                                force += interface_repulsion(prm.eps_int, pi, p[j], gW, V_j)
+                        if fluid_j and same:
                             if wp.static(DIFF != DIFFUSION_NONE):
                                 psi = renormalised_density_difference(
                                     rhop[j] - rpi, gri, grad_rho[j], x_ji, r2, prm.kappa_psi
@@ -514,17 +585,24 @@ def build_passes(cfg: PassConfig):
                         if wp.static(VISC):
                             if fluid_j or kj == WALL_NO_SLIP:
                                 uv = uj
+                                mu_ij = mu_i  # walls take the fluid particle's mu and mu^T
+                                if wp.static(MULTI):
+                                    if fluid_j:
+                                        mu_ij = harmonic_mean(mu_i, prm.ph_mu[cj])
                                 mu_t_ij = float(0.0)
                                 if wp.static(SMAG):
-                                    mu_t_ij = mu_t_i  # wall neighbours take the fluid particle's mu^T
+                                    mu_t_ij = mu_t_i
                                     if fluid_j:
-                                        mu_t_ij = harmonic_mean(mu_t_i, smagorinsky_viscosity(prm.mu_t_coef, norm_D[j]))
+                                        mu_t_j = smagorinsky_viscosity(prm.mu_t_coef, norm_D[j])
+                                        if wp.static(MULTI):
+                                            mu_t_j = smagorinsky_viscosity(prm.ph_rho0[cj] * prm.smag_l2, norm_D[j])
+                                        mu_t_ij = harmonic_mean(mu_t_i, mu_t_j)
                                 if not fluid_j:
                                     uv = no_slip_wall_velocity(ui, uj, v_ext[j], wall_mirror[j], x_ji, prm.dx)
                                 if wp.static(MORRIS):
-                                    force += viscous_morris(prm.mu + mu_t_ij, uv - ui, x_ji, r2, gW, V_j)
+                                    force += viscous_morris(mu_ij + mu_t_ij, uv - ui, x_ji, r2, gW, V_j)
                                 else:
-                                    force += viscous_smagorinsky(prm.K_visc, prm.mu, mu_t_ij, uv - ui, x_ji, r2, gW, V_j)
+                                    force += viscous_smagorinsky(prm.K_visc, mu_ij, mu_t_ij, uv - ui, x_ji, r2, gW, V_j)
         dr = drho + dens_diff
         a = force / rho_i + prm.gravity
         drho_dt[i] = dr
@@ -532,7 +610,7 @@ def build_passes(cfg: PassConfig):
         if reduce_stats != 0:
             wp.atomic_max(stats, 0, wp.length(ui + dui))
             wp.atomic_max(stats, 1, wp.length(a))
-            wp.atomic_max(stats, 2, (prm.mu + mu_t_i) / rho_i)
+            wp.atomic_max(stats, 2, (mu_i + mu_t_i) / rho_i)
             if wp.static(DIFF == DIFFUSION_LES):
                 wp.atomic_max(stats, 3, nu_d_i)
             elif wp.static(DIFF == DIFFUSION_CLASSICAL):

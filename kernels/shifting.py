@@ -95,3 +95,10 @@ def shift_wall_projection(du: wp.vec3, wall_dir: wp.vec3):
         if dn > 0.0:
             out = du - nw * dn
     return out
+
+
+@wp.func
+def shift_interface_projection(du: wp.vec3, other_dir: wp.vec3):
+    # spec §4.3 (multiphase): remove the part of du that points into the other phase; other_dir = sum over
+    # other-phase neighbours of grad_i W V_j, which points from i towards them (0 away from the interface)
+    return shift_wall_projection(du, other_dir)

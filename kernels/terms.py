@@ -87,6 +87,12 @@ def wall_pressure_sum(p_i: float, p_w: float):
 
 
 @wp.func
+def interface_repulsion(eps: float, p_i: float, p_j: float, gW: wp.vec3, V_j: float):
+    # seed eq. (6) over the other phase, implemented repulsive (spec Q3): -eps (|p_i| + |p_j|) grad_i W_ij V_j
+    return gW * (-eps * (wp.abs(p_i) + wp.abs(p_j)) * V_j)
+
+
+@wp.func
 def pressure_force(F_ij: float, gW: wp.vec3, V_j: float):
     # M1: -F^p_ij grad_i W_ij V_j   (force per unit volume; divide by rho_i)
     return gW * (-F_ij * V_j)

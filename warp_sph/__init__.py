@@ -7,12 +7,12 @@
     snap = sim.snapshot()
 """
 from .errors import ConfigError, SimulationBlowUp, WarpSPHError
-from .model import Model
+from .model import Model, Phase
 from .performance import Performance
 from .scene import ParticleSet, Scene
 from .simulation import Simulation
 
 from . import scenes  # noqa: E402  (warp_sph.scenes, installed from scenes/)
 
-__all__ = ["Model", "Performance", "Scene", "ParticleSet", "Simulation", "ConfigError", "SimulationBlowUp", "WarpSPHError", "scenes"]
+__all__ = ["Model", "Phase", "Performance", "Scene", "ParticleSet", "Simulation", "ConfigError", "SimulationBlowUp", "WarpSPHError", "scenes"]
 __version__ = "0.1.0"

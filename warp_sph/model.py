@@ -20,6 +20,38 @@ INTEGRATORS = {"rk4": 4, "rk2": 2, "euler": 1}
 CFL_ACOUSTIC_MAX = {"rk4": 2.0, "rk2": 1.0, "euler": 0.5}
 
 
+MAX_PHASES = 4
+C0_AIR_FACTOR = 4.3  # spec §5.2: default c0 of a further phase = 4.3 c0 of phase 0 (Q11)
+
+
+@dataclass(frozen=True)
+class Phase:
+    """A further fluid phase (phase id 1, 2, ...; phase 0 is the Model's own rho0, c0, gamma, mu).
+
+    c0 None = 4.3 times the c0 of phase 0 (spec §5.2, the seed's air–water runs)."""
+
+    name: str = "air"
+    rho0: float = 1.2
+    c0: Optional[float] = None
+    gamma: float = 1.4
+    mu: float = 1.8e-5
+
+    def __post_init__(self):
+        for n in ("rho0",):
+            v = getattr(self, n)
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+                raise ConfigError(f"Phase.{n} must be a positive finite number, got {v!r}")
+        if self.c0 is not None and (not isinstance(self.c0, (int, float)) or not math.isfinite(self.c0) or self.c0 <= 0):
+            raise ConfigError(f"Phase.c0 must be a positive finite number or None, got {self.c0!r}")
+        if not isinstance(self.gamma, (int, float)) or self.gamma < 1.0:
+            raise ConfigError(f"Phase.gamma must be >= 1, got {self.gamma!r}")
+        if not isinstance(self.mu, (int, float)) or not math.isfinite(self.mu) or self.mu < 0:
+            raise ConfigError(f"Phase.mu must be a non-negative finite number, got {self.mu!r}")
+
+
+AIR = Phase()
+
+
 @dataclass(frozen=True)
 class Model:
     """Physics switches and constants of a single-phase delta-LES-SPH run (SI units)."""
@@ -91,6 +123,10 @@ class Model:
     dt_max: Optional[float] = None
     # blow-up detection
     rho_ratio_bounds: tuple = (0.8, 1.25)
+    # multiphase (spec §1.2, §5; issue 4): further phases (ids 1, 2, ...), and the interface repulsion eps_chi of
+    # seed eq. (6), implemented repulsive (Q3).  With no further phase no multiphase code is compiled.
+    phases: tuple = ()
+    interface_epsilon: float = 0.05
 
     def __post_init__(self):
         self.validate()
@@ -150,6 +186,11 @@ class Model:
             raise ConfigError(f"Model.cfl_visc={self.cfl_visc} is CFL-unsafe (maximum 0.25)")
         if self.cfl_delta > 1.0:
             raise ConfigError(f"Model.cfl_delta={self.cfl_delta} is CFL-unsafe (maximum 1.0)")
+        if not isinstance(self.phases, tuple) or not all(isinstance(ph, Phase) for ph in self.phases):
+            raise ConfigError(f"Model.phases must be a tuple of warp_sph.Phase, got {self.phases!r}")
+        if 1 + len(self.phases) > MAX_PHASES:
+            raise ConfigError(f"Model.phases: at most {MAX_PHASES - 1} further phases, got {len(self.phases)}")
+        nonneg("interface_epsilon")
         lo, hi = self.rho_ratio_bounds
         if not (0.0 < lo < 1.0 < hi):
             raise ConfigError(f"Model.rho_ratio_bounds must satisfy 0 < lo < 1 < hi, got {self.rho_ratio_bounds!r}")
@@ -171,6 +212,7 @@ class Model:
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
         d["rho_ratio_bounds"] = list(self.rho_ratio_bounds)
+        d["phases"] = [dataclasses.asdict(ph) for ph in self.phases]
         return d
 
     @staticmethod
@@ -178,8 +220,22 @@ class Model:
         d = dict(d)
         if "rho_ratio_bounds" in d:
             d["rho_ratio_bounds"] = tuple(d["rho_ratio_bounds"])
+        if "phases" in d:
+            d["phases"] = tuple(Phase(**ph) for ph in d["phases"])
         known = set(Model.field_names())
         return Model(**{k: v for k, v in d.items() if k in known})
+
+    @property
+    def n_phases(self) -> int:
+        return 1 + len(self.phases)
+
+    def phase_constants(self):
+        """[(rho0, c0, gamma, mu)] per phase id, c0 defaults resolved (phase 0's c0 must be set)."""
+        out = [(self.rho0, self.c0, self.gamma, self.mu)]
+        for ph in self.phases:
+            c0 = ph.c0 if ph.c0 is not None else (C0_AIR_FACTOR * self.c0 if self.c0 is not None else None)
+            out.append((ph.rho0, c0, ph.gamma, ph.mu))
+        return out
 
     def smoothing_length(self, dim: int, dx: float) -> float:
         f = self.h_factor if self.h_factor is not None else (2.0 if dim == 2 else 1.5)
@@ -201,6 +257,8 @@ def coerce_model_value(name: str, text: str):
         if t.lower() in ("0", "false", "no", "off"):
             return False
         raise ConfigError(f"--set {name}: expected a boolean, got {text!r}")
+    if name == "phases":
+        raise ConfigError("--set phases: further phases are set by the scene (e.g. phases=2 as a scene parameter)")
     if isinstance(default, tuple):
         try:
             return tuple(float(s) for s in t.strip("()[]").split(","))

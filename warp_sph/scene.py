@@ -109,7 +109,7 @@ class Scene:
         if not isinstance(self.model, Model):
             raise ConfigError(f"Scene.model must be a warp_sph.Model, got {type(model).__name__}")
         self.name = name
-        self._fluid = []  # (points, velocity, pressure)
+        self._fluid = []  # (points, velocity, pressure, phase)
         self._fluid_boxes = []
         self._wall_specs = []  # ("box", lo, hi, layers, kind, faces) or ("points", pts, kind, velocity)
         self.periodic = [False, False, False]
@@ -120,12 +120,14 @@ class Scene:
         self.output_every_default: Optional[float] = None
 
     # ------------------------------------------------------------------ fluid
-    def add_fluid_box(self, lo, hi, velocity=None, pressure=None):
+    def add_fluid_box(self, lo, hi, velocity=None, pressure=None, phase=0):
         """Fill [lo, hi] with fluid particles on the dx lattice.
 
         velocity: None (rest), a vector, or f(X) -> V for X of shape (N, 3).
         pressure: None (0), a number, "hydrostatic" (rho0 g depth below the box top), or f(X) -> p.
+        phase: phase id (0 = the Model's fluid, 1.. = Model.phases).
         """
+        phase = self._phase(phase)
         lo = _vec(lo, self.dim, "add_fluid_box lo")
         hi = _vec(hi, self.dim, "add_fluid_box hi")
         if np.any(hi[: self.dim] - lo[: self.dim] < self.dx):
@@ -134,18 +136,34 @@ class Scene:
         if isinstance(pressure, str) and pressure == "hydrostatic":
             top = self._box_top(lo, hi)
             g = self.gravity
-            pressure = lambda X, top=top, g=g: self.model.rho0 * ((X - top) @ g)  # noqa: E731
+            rho = self.model.rho0 if phase == 0 else self.model.phases[phase - 1].rho0
+            pressure = lambda X, top=top, g=g, rho=rho: rho * ((X - top) @ g)  # noqa: E731
         elif isinstance(pressure, str):
             raise ConfigError(f"add_fluid_box pressure must be None, a number, 'hydrostatic' or a function, got {pressure!r}")
-        self._fluid.append((pts, velocity, pressure))
+        self._fluid.append((pts, velocity, pressure, phase))
         self._fluid_boxes.append((lo, hi))
         return len(pts)
 
-    def add_fluid_particles(self, x, velocity=None, pressure=None):
-        """Add fluid particles at explicit positions x (N, dim or 3)."""
+    def add_fluid_particles(self, x, velocity=None, pressure=None, phase=0):
+        """Add fluid particles at explicit positions x (N, dim or 3); phase: an id, or an (N,) array of ids."""
         pts = self._points(x, "add_fluid_particles x")
-        self._fluid.append((pts, velocity, pressure))
+        if np.ndim(phase) == 0:
+            phase = self._phase(phase)
+        else:
+            ph = np.asarray(phase)
+            if ph.shape != (len(pts),) or not np.issubdtype(ph.dtype, np.integer):
+                raise ConfigError(f"add_fluid_particles phase must be an integer or {len(pts)} integers")
+            for c in np.unique(ph):
+                self._phase(int(c))
+            phase = ph.astype(np.int32)
+        self._fluid.append((pts, velocity, pressure, phase))
         return len(pts)
+
+    def _phase(self, phase):
+        n = self.model.n_phases
+        if isinstance(phase, bool) or not isinstance(phase, (int, np.integer)) or not 0 <= phase < n:
+            raise ConfigError(f"phase must be an integer in [0, {n - 1}] (the Model has {n} phase(s)), got {phase!r}")
+        return int(phase)
 
     def _box_top(self, lo, hi):
         g = self.gravity
@@ -237,11 +255,14 @@ class Scene:
         fluid_x = np.concatenate([f[0] for f in self._fluid])
         # speeds and pressures
         fv, fp = [], []
-        for pts, vel, pres in self._fluid:
+        fph = []
+        for pts, vel, pres, ph in self._fluid:
             fv.append(self._eval_field(vel, pts, 3, "velocity"))
             fp.append(self._eval_field(pres, pts, 1, "pressure")[:, 0])
+            fph.append(np.broadcast_to(np.asarray(ph, np.int32), (len(pts),)))
         fluid_v = np.concatenate(fv)
         fluid_p = np.concatenate(fp)
+        fluid_ph = np.concatenate(fph).astype(np.int32)
         if dim == 2:
             fluid_v[:, 2] = 0.0
         # defaults for c0 and U_max (spec §5.2)
@@ -252,7 +273,9 @@ class Scene:
         U_ref = max(umax0, math.sqrt(2.0 * gmag * H))
         changes = {}
         if model.c0 is None:
-            c0 = 10.0 * max(umax0, math.sqrt(gmag * H), math.sqrt(max(np.max(np.abs(fluid_p)), 0) / model.rho0))
+            p0 = fluid_p[fluid_ph == 0]  # c0 of phase 0 from its own pressures (further phases: spec §5.2 factor)
+            pmax = float(np.max(np.abs(p0))) if p0.size else 0.0
+            c0 = 10.0 * max(umax0, math.sqrt(gmag * H), math.sqrt(pmax / model.rho0))
             if c0 <= 0:
                 raise ConfigError("Model.c0 is not set and cannot be estimated (no velocity, gravity or pressure)")
             changes["c0"] = c0
@@ -318,13 +341,15 @@ class Scene:
             raise ConfigError(f"particle at {allx[k, :dim]} lies outside the domain [{dlo[:dim]}, {dhi[:dim]}]")
         nf = len(fluid_x)
         # initial density from the initial pressure (spec §5.1), mass = rho dx^n
-        g, c0, rho0 = model.gamma, model.c0, model.rho0
+        consts = np.array(model.phase_constants(), dtype=np.float64)  # (rho0, c0, gamma, mu) per phase
+        rho0, c0, g = consts[fluid_ph, 0], consts[fluid_ph, 1], consts[fluid_ph, 2]
         arg = 1.0 + g * fluid_p / (rho0 * c0 * c0)
         if np.any(arg <= 0):
             raise ConfigError("initial pressure is below -rho0 c0^2 / gamma: no density satisfies the EOS")
         rho_f = rho0 * arg ** (1.0 / g)
+        rho0 = model.rho0  # walls: phase 0
         vol = dx**dim
-        rhop = np.concatenate([rho_f - rho0, np.zeros(len(wx))])
+        rhop = np.concatenate([rho_f - consts[fluid_ph, 0], np.zeros(len(wx))])
         mass = np.concatenate([rho_f * vol, np.full(len(wx), rho0 * vol)])
         kind = np.concatenate([np.zeros(nf, np.int32), wk])
         v = np.concatenate([fluid_v, wv])
@@ -334,7 +359,7 @@ class Scene:
             rhop=rhop.astype(np.float32),
             mass=mass.astype(np.float32),
             kind=kind.astype(np.int32),
-            phase=np.zeros(len(kind), np.int32),
+            phase=np.concatenate([fluid_ph, np.zeros(len(wx), np.int32)]),
             dim=dim,
             dx=dx,
             h=h,

@@ -39,7 +39,7 @@ def pass_config(pset) -> PassConfig:
         dim=pset.dim,
         periodic=bool(np.any(pset.period > 0)),
         diffusion=diff,
-        viscous=m.mu > 0.0,
+        viscous=any(c[3] > 0.0 for c in m.phase_constants()),
         smagorinsky=m.C_S > 0.0,
         tensile_switch=m.tensile_switch,
         surface_pressure={"switch": 0, "plus": 1, "clamp": 2}[m.surface_pressure],
@@ -52,6 +52,7 @@ def pass_config(pset) -> PassConfig:
         shift_walls_in_sum=m.shifting_walls_in_sum,
         shifting_terms_difference=m.shifting_terms_form == "difference",
         surface_shift_zero=m.shifting_surface == "zero",
+        multiphase=m.n_phases > 1,
     )
 
 
@@ -97,6 +98,14 @@ def make_params(pset) -> SPHParams:
     prm.cfl_force = m.cfl_force
     prm.cfl_visc = m.cfl_visc
     prm.cfl_delta = m.cfl_delta
+    consts = m.phase_constants() + [(m.rho0, m.c0, m.gamma, m.mu)] * (4 - m.n_phases)
+    prm.ph_rho0 = wp.vec4(*[float(c[0]) for c in consts])
+    prm.ph_c0 = wp.vec4(*[float(c[1]) for c in consts])
+    prm.ph_gamma = wp.vec4(*[float(c[2]) for c in consts])
+    prm.ph_mu = wp.vec4(*[float(c[3]) for c in consts])
+    prm.c0_max = float(max(c[1] for c in consts))
+    prm.smag_l2 = (m.C_S * l) ** 2
+    prm.eps_int = m.interface_epsilon
     return prm
 
 
@@ -114,7 +123,7 @@ class Solver:
         self.n = pset.n
         self.has_walls = pset.n_wall > 0
         self.state = ParticleState(pset, device)
-        self.scratch = Scratch(self.n, device, store_renormalisation)
+        self.scratch = Scratch(self.n, device, store_renormalisation, multiphase=self.cfg.multiphase)
         self.grid = NeighbourGrid(pset.domain_lo, pset.domain_hi, self.prm.R, pset.dim, self.n, device)
         self.stages, self.w_final = RK_TABLES[self.model.integrator]
         self.dt_fixed = float(self.model.dt or 0.0)
@@ -128,19 +137,19 @@ class Solver:
 
     def launch_eos(self):
         st = self.state
-        wp.launch(self.passes.eos, self.n, [st.kind, st.rhop, st.p, self.prm], device=self.device)
+        wp.launch(self.passes.eos, self.n, [st.kind, st.phase, st.rhop, st.p, self.prm], device=self.device)
 
     def launch_walls(self):
         st = self.state
-        wp.launch(self.passes.walls, self.n, [self.grid.id, st.x, st.v, st.rhop, st.kind, st.p, st.v_ext, self.prm],
+        wp.launch(self.passes.walls, self.n, [self.grid.id, st.x, st.v, st.rhop, st.kind, st.phase, st.p, st.v_ext, self.prm],
                   device=self.device)
 
     def launch_gradients(self, update_shift=True):
         st, sc = self.state, self.scratch
         wp.launch(
             self.passes.gradients, self.n,
-            [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, self.prm, int(update_shift),
-             sc.L, sc.lam, sc.nrm, sc.grad_rho, sc.norm_D, sc.du, sc.nneigh, sc.wall_dir, sc.nrm_raw],
+            [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, st.phase, st.p, self.prm,
+             int(update_shift), sc.other_dir, sc.L, sc.lam, sc.nrm, sc.grad_rho, sc.norm_D, sc.du, sc.nneigh, sc.wall_dir, sc.nrm_raw],
             device=self.device,
         )
 
@@ -155,13 +164,13 @@ class Solver:
             wp.launch(self.passes.mark_vicinity, self.n, [self.grid.id, st.x, st.kind, self.prm, sc.fs],
                       device=self.device)
         wp.launch(self.passes.shift, self.n,
-                  [self.grid.id, st.x, st.kind, sc.nrm_raw, sc.wall_dir, self.prm, sc.fs, sc.du], device=self.device)
+                  [self.grid.id, st.x, st.kind, sc.nrm_raw, sc.wall_dir, sc.other_dir, self.prm, sc.fs, sc.du], device=self.device)
 
     def launch_rhs(self, reduce_stats=False):
         st, sc = self.state, self.scratch
         wp.launch(
             self.passes.rhs, self.n,
-            [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.p, st.kind, sc.grad_rho, sc.norm_D, sc.du,
+            [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.p, st.kind, st.phase, sc.grad_rho, sc.norm_D, sc.du,
              sc.lam, st.wall_mirror, self.prm, int(reduce_stats), sc.drho_dt, sc.dv_dt, sc.stats],
             device=self.device,
         )
@@ -208,7 +217,7 @@ class Solver:
         wp.launch(
             integrate.rk_final,
             n,
-            [st.kind, sc.du, sc.drho_dt, sc.dv_dt, sc.dt, int(single), self.w_final, prm]
+            [st.kind, st.phase, sc.du, sc.drho_dt, sc.dv_dt, sc.dt, int(single), self.w_final, prm]
             + rk_arrays
             + [sc.err_count, sc.err_index],
             device=dev,

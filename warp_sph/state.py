@@ -50,8 +50,10 @@ class ParticleState:
 class Scratch:
     """Per-stage derived fields and RK storage (allocated once; no allocation in the step loop)."""
 
-    def __init__(self, n, device, store_renormalisation=False):
+    def __init__(self, n, device, store_renormalisation=False, multiphase=False):
         z = lambda dt: wp.zeros(n, dtype=dt, device=device)  # noqa: E731
+        # sum over the other phase of grad W V (interface direction for the PST); multiphase only
+        self.other_dir = wp.zeros(n if multiphase else 1, dtype=wp.vec3, device=device)
         self.L = wp.zeros(n if store_renormalisation else 1, dtype=wp.mat33, device=device)  # L_i (diagnostic)
         self.lam = z(float)
         self.nrm = z(wp.vec3)
