@@ -39,6 +39,7 @@ from .terms import (
     continuity_shifting_flux,
     continuity_shifting_flux_difference,
     delta_les_diffusion,
+    density_weighted_pressure_sum,
     interface_repulsion,
     harmonic_mean,
     les_delta_coefficient,
@@ -87,6 +88,7 @@ class PassConfig:
     shifting_terms_difference: bool = False  # C2/M2 in difference form (else the seed's sum form)
     surface_shift_zero: bool = True  # du = 0 for surface and vicinity particles (else projected)
     multiphase: bool = False  # phase-restricted sums, per-phase EOS, interface force (spec §1.2)
+    interface_pressure_weighted: bool = True  # cross-phase pairs: density-weighted p (else the switch, as the seed)
     store_renormalisation: bool = False  # write L_i out (diagnostics and tests; 36 B per particle)
     surface_scatter: bool = True  # performance only: vicinity marked by the surface particles (see Performance)
 
@@ -116,6 +118,7 @@ def build_passes(cfg: PassConfig):
     SCATTER = cfg.surface_scatter
     STORE_L = cfg.store_renormalisation
     MULTI = cfg.multiphase
+    WEIGHTED_INTERFACE = cfg.interface_pressure_weighted
     DET_MIN = 1.0e-3 if DIM == 2 else 1.0e-4
 
     # ------------------------------------------------------------------ eos
@@ -142,6 +145,7 @@ def build_passes(cfg: PassConfig):
         p: wp.array(dtype=float),
         v_ext: wp.array(dtype=wp.vec3),
         prm: SPHParams,
+        p_wall_other: wp.array(dtype=float),
     ):
         i = wp.tid()
         ki = kind[i]
@@ -150,6 +154,8 @@ def build_passes(cfg: PassConfig):
         xi = x[i]
         sw = float(0.0)
         sp = float(0.0)
+        sw1 = float(0.0)  # multiphase: the same sums over phases >= 1, so that each phase sees its own p_w
+        sp1 = float(0.0)
         su = wp.vec3(0.0)
         g_minus_a = prm.gravity  # fixed walls: a_w = 0
         for img in range(wp.static(NIMG)):
@@ -167,17 +173,32 @@ def build_passes(cfg: PassConfig):
                         if r < prm.R:
                             W = wendland_c2(r, prm.h, prm.alpha)
                             rho_j = prm.rho0 + rhop[j]
+                            other = bool(False)
                             if wp.static(MULTI):
                                 rho_j = prm.ph_rho0[phase[j]] + rhop[j]
+                                other = phase[j] != 0
                             # r_wf = r_w - r_f = -x_ji
-                            sp += (p[j] - rho_j * wp.dot(g_minus_a, x_ji)) * W
+                            pj = (p[j] - rho_j * wp.dot(g_minus_a, x_ji)) * W
+                            if other:
+                                sp1 += pj
+                                sw1 += W
+                            else:
+                                sp += pj
+                                sw += W
                             su += v[j] * W
-                            sw += W
-        if sw > 1.0e-6 * prm.alpha:
-            pw = wp.max(sp / sw, prm.p_wall_min)
+        if wp.static(MULTI):
+            pw1 = float(0.0)
+            if sw1 > 1.0e-6 * prm.alpha:
+                pw1 = wp.max(sp1 / sw1, prm.p_wall_min)
+            p_wall_other[i] = pw1
+        swu = sw + sw1
+        if swu > 1.0e-6 * prm.alpha:
+            pw = float(0.0)
+            if sw > 1.0e-6 * prm.alpha:
+                pw = wp.max(sp / sw, prm.p_wall_min)
             p[i] = pw
             rhop[i] = tait_density_perturbation(pw, prm.rho0, prm.c0, prm.gamma)
-            ut = su / sw
+            ut = su / swu
             if ki == WALL_NO_SLIP:
                 v_ext[i] = 2.0 * v[i] - ut
             else:
@@ -199,6 +220,7 @@ def build_passes(cfg: PassConfig):
         kind: wp.array(dtype=wp.int32),
         phase: wp.array(dtype=wp.int32),
         p: wp.array(dtype=float),
+        p_wall_other: wp.array(dtype=float),
         prm: SPHParams,
         update_shift: int,
         other_dir_out: wp.array(dtype=wp.vec3),
@@ -260,7 +282,10 @@ def build_passes(cfg: PassConfig):
                                     Mchi += Mt
                                     drj = rhop[j] - rpi
                                     if kj != FLUID:  # the wall's density in this particle's phase, from p_w
-                                        drj = tait_density_perturbation(p[j], prm.ph_rho0[ci], prm.ph_c0[ci],
+                                        pw = p[j]
+                                        if ci != 0:
+                                            pw = p_wall_other[j]
+                                        drj = tait_density_perturbation(pw, prm.ph_rho0[ci], prm.ph_c0[ci],
                                                                         prm.ph_gamma[ci]) - rpi
                                     grho += gW * (drj * V_j)
                         elif wp.static(NEED_GRAD_RHO):
@@ -467,6 +492,7 @@ def build_passes(cfg: PassConfig):
         p: wp.array(dtype=float),
         kind: wp.array(dtype=wp.int32),
         phase: wp.array(dtype=wp.int32),
+        p_wall_other: wp.array(dtype=float),
         grad_rho: wp.array(dtype=wp.vec3),
         norm_D: wp.array(dtype=float),
         du: wp.array(dtype=wp.vec3),
@@ -575,8 +601,17 @@ def build_passes(cfg: PassConfig):
                                 else:
                                     dens_diff += classical_delta_diffusion(prm.delta_h_c0, psi, gW, V_j)
                         # M1 pressure
-                        if wp.static(SWITCH) and not fluid_j:
-                            force += pressure_force(wall_pressure_sum(pi, p[j]), gW, V_j)
+                        cross = bool(False)
+                        if wp.static(MULTI and WEIGHTED_INTERFACE):
+                            cross = not same
+                        if cross:  # a pair across the interface: Hu & Adams 2006 density-weighted pressure
+                            force += pressure_force(density_weighted_pressure_sum(rho_i, pi, rho_j, p[j]), gW, V_j)
+                        elif wp.static(SWITCH) and not fluid_j:
+                            pw = p[j]
+                            if wp.static(MULTI):
+                                if ci != 0:
+                                    pw = p_wall_other[j]  # the wall pressure extrapolated from this phase
+                            force += pressure_force(wall_pressure_sum(pi, pw), gW, V_j)
                         elif use_switch:
                             force += pressure_force(tensile_switch_pressure(p_own, p[j]), gW, V_j)
                         else:

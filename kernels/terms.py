@@ -87,6 +87,13 @@ def wall_pressure_sum(p_i: float, p_w: float):
 
 
 @wp.func
+def density_weighted_pressure_sum(rho_i: float, p_i: float, rho_j: float, p_j: float):
+    # Hu & Adams 2006 inter-particle pressure across a phase interface, 2 (rho_j p_i + rho_i p_j) / (rho_i + rho_j):
+    # the light phase feels its own pressure, not the heavy phase's hydrostatic gradient smeared over the kernel
+    return 2.0 * (rho_j * p_i + rho_i * p_j) / (rho_i + rho_j)
+
+
+@wp.func
 def interface_repulsion(eps: float, p_i: float, p_j: float, gW: wp.vec3, V_j: float):
     # seed eq. (6) over the other phase, implemented repulsive (spec Q3): -eps (|p_i| + |p_j|) grad_i W_ij V_j
     return gW * (-eps * (wp.abs(p_i) + wp.abs(p_j)) * V_j)

@@ -127,6 +127,9 @@ class Model:
     # seed eq. (6), implemented repulsive (Q3).  With no further phase no multiphase code is compiled.
     phases: tuple = ()
     interface_epsilon: float = 0.05
+    # pressure force of a pair across the phase interface: "weighted" = Hu & Adams 2006 density-weighted pressure
+    # 2 (rho_j p_i + rho_i p_j)/(rho_i + rho_j); "switch" = p_j + |p_i| as within a phase (the seed's sum over all)
+    interface_pressure: str = "weighted"
 
     def __post_init__(self):
         self.validate()
@@ -191,6 +194,8 @@ class Model:
         if 1 + len(self.phases) > MAX_PHASES:
             raise ConfigError(f"Model.phases: at most {MAX_PHASES - 1} further phases, got {len(self.phases)}")
         nonneg("interface_epsilon")
+        if self.interface_pressure not in ("weighted", "switch"):
+            raise ConfigError(f"Model.interface_pressure must be 'weighted' or 'switch', got {self.interface_pressure!r}")
         lo, hi = self.rho_ratio_bounds
         if not (0.0 < lo < 1.0 < hi):
             raise ConfigError(f"Model.rho_ratio_bounds must satisfy 0 < lo < 1 < hi, got {self.rho_ratio_bounds!r}")

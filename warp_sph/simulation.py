@@ -396,7 +396,7 @@ class Simulation:
             "x": x[:, :dim].copy(),
             "x_full": x,
             "v": get(st.v)[:, :dim].copy(),
-            "rho": ps.model.rho0 + rp.astype(np.float64),
+            "rho": np.array([c[0] for c in ps.model.phase_constants()])[get(st.phase)] + rp.astype(np.float64),
             "rho_perturbation": rp,
             "p": get(st.p),
             "mass": get(st.mass),

@@ -53,6 +53,7 @@ def pass_config(pset) -> PassConfig:
         shifting_terms_difference=m.shifting_terms_form == "difference",
         surface_shift_zero=m.shifting_surface == "zero",
         multiphase=m.n_phases > 1,
+        interface_pressure_weighted=m.interface_pressure == "weighted",
     )
 
 
@@ -141,14 +142,15 @@ class Solver:
 
     def launch_walls(self):
         st = self.state
-        wp.launch(self.passes.walls, self.n, [self.grid.id, st.x, st.v, st.rhop, st.kind, st.phase, st.p, st.v_ext, self.prm],
+        wp.launch(self.passes.walls, self.n, [self.grid.id, st.x, st.v, st.rhop, st.kind, st.phase, st.p, st.v_ext, self.prm,
+                   self.scratch.p_wall_other],
                   device=self.device)
 
     def launch_gradients(self, update_shift=True):
         st, sc = self.state, self.scratch
         wp.launch(
             self.passes.gradients, self.n,
-            [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, st.phase, st.p, self.prm,
+            [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, st.phase, st.p, sc.p_wall_other, self.prm,
              int(update_shift), sc.other_dir, sc.L, sc.lam, sc.nrm, sc.grad_rho, sc.norm_D, sc.du, sc.nneigh, sc.wall_dir, sc.nrm_raw],
             device=self.device,
         )
@@ -170,7 +172,8 @@ class Solver:
         st, sc = self.state, self.scratch
         wp.launch(
             self.passes.rhs, self.n,
-            [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.p, st.kind, st.phase, sc.grad_rho, sc.norm_D, sc.du,
+            [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.p, st.kind, st.phase, sc.p_wall_other, sc.grad_rho,
+             sc.norm_D, sc.du,
              sc.lam, st.wall_mirror, self.prm, int(reduce_stats), sc.drho_dt, sc.dv_dt, sc.stats],
             device=self.device,
         )

@@ -54,6 +54,8 @@ class Scratch:
         z = lambda dt: wp.zeros(n, dtype=dt, device=device)  # noqa: E731
         # sum over the other phase of grad W V (interface direction for the PST); multiphase only
         self.other_dir = wp.zeros(n if multiphase else 1, dtype=wp.vec3, device=device)
+        # wall pressure extrapolated from the phases >= 1 (phase 0's is ParticleState.p); multiphase only
+        self.p_wall_other = wp.zeros(n if multiphase else 1, dtype=float, device=device)
         self.L = wp.zeros(n if store_renormalisation else 1, dtype=wp.mat33, device=device)  # L_i (diagnostic)
         self.lam = z(float)
         self.nrm = z(wp.vec3)
