@@ -1,15 +1,24 @@
 #!/usr/bin/env bash
-# One device-machine job: GPU validation (full acceptance versions) then the step benchmark.
-#   bash benchmarks/gpu_job.sh [validate|bench|all] [bench sizes]
-# Results go to $OUT (device tool) or ./gpu_out.
+# Device-machine jobs (results under $OUT, or ./gpu_out):
+#   bash benchmarks/gpu_job.sh bench [sizes] [steps]   step benchmark, reference and optimised paths, + CUDA unit tests
+#   bash benchmarks/gpu_job.sh validate [cases...]     full validation cases (benchmarks/validate_all.py)
+#   bash benchmarks/gpu_job.sh pytest                  the whole test suite with --runslow on cuda
 set -uo pipefail
-what=${1:-all}; sizes=${2:-1e5,1e6,8e6}
+what=${1:-bench}; shift || true
 out=${OUT:-gpu_out}; mkdir -p "$out"
 export PYTHONUNBUFFERED=1
 nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$out/card.txt"
-if [ "$what" = validate ] || [ "$what" = all ]; then
-  WARP_SPH_TEST_DEVICE=cuda python3 -m pytest tests -q -ra --runslow -p no:cacheprovider 2>&1 | tee "$out/pytest_cuda.log" | tail -40
-fi
-if [ "$what" = bench ] || [ "$what" = all ]; then
-  python3 benchmarks/bench_step.py --device cuda --sizes "$sizes" --steps 20 --json "$out/bench_step.json" 2>&1 | grep -v "^Module" | tee "$out/bench_step.log"
-fi
+case "$what" in
+  bench)
+    sizes=${1:-1e5,1e6,8e6}; steps=${2:-10}
+    WARP_SPH_TEST_DEVICE=cuda timeout 150 python3 -m pytest -q -p no:cacheprovider tests/unit/test_performance.py \
+      2>&1 | tail -5 | tee "$out/pytest_perf_cuda.log"
+    python3 benchmarks/bench_step.py --device cuda --sizes "$sizes" --steps "$steps" --json "$out/bench_step.json" \
+      2>&1 | grep -v "^Module" | tee "$out/bench_step.log" ;;
+  validate)
+    python3 benchmarks/validate_all.py --device cuda --json "$out/validate.json" "$@" 2>&1 | grep -v "^Module" \
+      | tee "$out/validate.log" ;;
+  pytest)
+    WARP_SPH_TEST_DEVICE=cuda python3 -m pytest tests -q -ra --runslow -p no:cacheprovider 2>&1 \
+      | tee "$out/pytest_cuda.log" | tail -40 ;;
+esac
