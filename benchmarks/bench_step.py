@@ -59,11 +59,17 @@ def time_passes(solver, reps=5):
 PATHS = {"reference": ws.Performance.reference, "optimised": ws.Performance}
 
 
-def bench_size(n_target, device, steps, model=None, path="optimised"):
+def bench_size(n_target, device, steps, model=None, path="optimised", shuffle=False):
     res = resolution_for(n_target)
     dev = resolve_device(device)
     mem0 = wp.get_mempool_used_mem_current(dev) if dev.is_cuda else 0
     scene = ws.scenes.load("dam_break_3d", resolution=res, model=model)
+    if shuffle:  # a well-mixed particle order, as after a long run, instead of the lattice order of a fresh scene
+        pset = scene.build()
+        order = np.random.default_rng(0).permutation(pset.n)
+        for f in ("x", "v", "rhop", "mass", "kind", "phase", "wall_mirror"):
+            setattr(pset, f, getattr(pset, f)[order])
+        scene = pset
     perf = PATHS[path]()
     sim = ws.Simulation(scene, device=device, quiet=True, check_every=max(steps, 1), performance=perf)
     wp.synchronize_device(dev)
@@ -75,6 +81,8 @@ def bench_size(n_target, device, steps, model=None, path="optimised"):
     wp.synchronize_device(dev)
     wall = time.perf_counter() - t
     nf = sim.pset.n_fluid
+    with wp.ScopedDevice(dev):
+        sim.solver.refresh()  # neighbour counts of the current state (a reorder reuses that array as a buffer)
     kind = sim.solver.state.kind.numpy()
     nneigh = sim.solver.scratch.nneigh.numpy()
     pairs = float(nneigh[kind == 0].sum())
@@ -86,6 +94,7 @@ def bench_size(n_target, device, steps, model=None, path="optimised"):
     del sim
     return {
         "path": path,
+        "shuffled": shuffle,
         "performance": {k: getattr(sim_perf, k) for k in ("reorder_every", "cuda_graph", "surface_scatter")},
         "target": n_target,
         "resolution": res,
@@ -106,6 +115,7 @@ def main(argv=None):
     ap.add_argument("--sizes", default="1e5,1e6,8e6", help="target fluid particle counts, comma separated")
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--paths", default="reference,optimised", help="code paths to time, comma separated")
+    ap.add_argument("--shuffle", action="store_true", help="start from a random particle order (as after mixing)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="Model overrides")
     ap.add_argument("--json", default=None, help="write results to this JSON file")
     a = ap.parse_args(argv)
@@ -123,7 +133,7 @@ def main(argv=None):
         raise SystemExit(f"--paths: unknown path(s) {bad}; available: {list(PATHS)}")
     for s in a.sizes.split(","):
         for path in paths:
-            rows.append(bench_size(int(float(s)), a.device, a.steps, model, path))
+            rows.append(bench_size(int(float(s)), a.device, a.steps, model, path, a.shuffle))
             r = rows[-1]
             print(f"[bench] {path:<9} {r['fluid']:>10,d} fluid  {r['ms_per_step']:9.2f} ms/step  {r['particle_steps_per_s']:.3e} "
                   f"particle-steps/s  {r['interactions_per_s']:.3e} interactions/s  {r['bytes_per_particle']:.0f} B/particle",

@@ -87,6 +87,7 @@ class PassConfig:
     shift_walls_in_sum: bool = False  # wall particles in the PST sum (else fluid only + wall projection)
     shifting_terms_difference: bool = False  # C2/M2 in difference form (else the seed's sum form)
     surface_shift_zero: bool = True  # du = 0 for surface and vicinity particles (else projected)
+    pst_local_spacing: bool = False  # W(dr) of the tensile correction from the particle's own volume
     multiphase: bool = False  # phase-restricted sums, per-phase EOS, interface force (spec §1.2)
     interface_pressure_weighted: bool = True  # cross-phase pairs: density-weighted p (else the switch, as the seed)
     store_renormalisation: bool = False  # write L_i out (diagnostics and tests; 36 B per particle)
@@ -118,6 +119,7 @@ def build_passes(cfg: PassConfig):
     SCATTER = cfg.surface_scatter
     STORE_L = cfg.store_renormalisation
     MULTI = cfg.multiphase
+    PST_LOCAL = cfg.pst_local_spacing
     WEIGHTED_INTERFACE = cfg.interface_pressure_weighted
     DET_MIN = 1.0e-3 if DIM == 2 else 1.0e-4
 
@@ -240,6 +242,14 @@ def build_passes(cfg: PassConfig):
         xi = x[i]
         ui = v[i]
         rpi = rhop[i]
+        W_ref = prm.W_dx  # W(dr) of the PST tensile correction (spec §4.1)
+        if wp.static(PST_LOCAL):
+            rho0_i = prm.rho0
+            if wp.static(MULTI):
+                rho0_i = prm.ph_rho0[phase[i]]
+            # the particle's own spacing V_i^(1/n): a uniformly compressed lattice (hydrostatic column) then gets
+            # the same correction as the initial one, instead of a shift from dense to sparse
+            W_ref = wendland_c2(wp.pow(mass[i] / (rho0_i + rpi), 1.0 / float(DIM)), prm.h, prm.alpha)
         M = wp.mat33(0.0)
         sgw = wp.vec3(0.0)
         grho = wp.vec3(0.0)
@@ -299,7 +309,7 @@ def build_passes(cfg: PassConfig):
                             if update_shift != 0:
                                 if kj == FLUID or wp.static(SHIFT_WALLS):
                                     W = wendland_c2(r, prm.h, prm.alpha)
-                                    dus += sun2019_shift_term(W, prm.W_dx, prm.R_pst, prm.n_pst, gW, V_j)
+                                    dus += sun2019_shift_term(W, W_ref, prm.R_pst, prm.n_pst, gW, V_j)
                                 if kj != FLUID:
                                     swall += gW * V_j
         if wp.static(DIM == 2):

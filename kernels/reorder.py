@@ -3,12 +3,33 @@ of neighbouring cells along x, sit next to each other in memory, so the neighbou
 wp.HashGrid sorts only an index list; these kernels apply that order to the arrays themselves."""
 import warp as wp
 
+from .params import FLUID
+
 
 @wp.kernel
 def grid_order(grid: wp.uint64, perm: wp.array(dtype=wp.int32)):
     # perm[k] = index of the particle at position k of the grid's cell-sorted list
     k = wp.tid()
     perm[k] = wp.hash_grid_point_id(grid, k)
+
+
+@wp.kernel
+def fluid_flags(perm0: wp.array(dtype=wp.int32), kind: wp.array(dtype=wp.int32), flags: wp.array(dtype=wp.int32)):
+    k = wp.tid()
+    flags[k] = wp.where(kind[perm0[k]] == FLUID, 1, 0)
+
+
+@wp.kernel
+def fluid_first(perm0: wp.array(dtype=wp.int32), flags: wp.array(dtype=wp.int32), pos: wp.array(dtype=wp.int32),
+                n: int, perm: wp.array(dtype=wp.int32)):
+    # stable partition of the cell order: fluid particles first, then walls (each in cell order), so that a warp
+    # of fluid threads does not idle on wall particles in the fluid passes.  pos = exclusive scan of flags.
+    k = wp.tid()
+    n_fluid = pos[n - 1] + flags[n - 1]
+    if flags[k] != 0:
+        perm[pos[k]] = perm0[k]
+    else:
+        perm[n_fluid + k - pos[k]] = perm0[k]
 
 
 @wp.kernel

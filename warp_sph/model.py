@@ -88,6 +88,9 @@ class Model:
     U_max: Optional[float] = None  # reference maximum speed for the PST; scenes set it
     R_pst: float = 0.2
     n_pst: float = 4.0
+    # dr in the correction term R (W_ij / W(dr))^n: "initial" (the lattice spacing, Sun 2019) or "local"
+    # (V_i^(1/n), so that the compression of a hydrostatic column does not drive a shift)
+    pst_spacing: str = "initial"
     free_surface: bool = True  # Marrone detection + projection of du (off for fully periodic or enclosed flows)
     # surface and vicinity particles: "zero" = no shifting within one support of the free surface (the [TP]
     # open-boundary variant of spec §4.3) or "project" = Sun 2017/2019 projection.  "zero" by measurement: hydrostatic
@@ -167,6 +170,8 @@ class Model:
             raise ConfigError(f"Model.density_diffusion must be one of {DENSITY_DIFFUSION}, got {self.density_diffusion!r}")
         if self.shifting not in SHIFTING:
             raise ConfigError(f"Model.shifting must be one of {SHIFTING}, got {self.shifting!r}")
+        if self.pst_spacing not in ("initial", "local"):
+            raise ConfigError(f"Model.pst_spacing must be 'initial' or 'local', got {self.pst_spacing!r}")
         if self.shifting_surface not in ("project", "zero"):
             raise ConfigError(f"Model.shifting_surface must be 'project' or 'zero', got {self.shifting_surface!r}")
         if self.shifting_terms_form not in ("sum", "difference"):

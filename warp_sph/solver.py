@@ -53,6 +53,7 @@ def pass_config(pset) -> PassConfig:
         shifting_terms_difference=m.shifting_terms_form == "difference",
         surface_shift_zero=m.shifting_surface == "zero",
         multiphase=m.n_phases > 1,
+        pst_local_spacing=m.pst_spacing == "local",
         interface_pressure_weighted=m.interface_pressure == "weighted",
     )
 
@@ -256,7 +257,11 @@ class Solver:
         only change order).  Between steps only: it uses the RK scratch arrays, dead there, as buffers."""
         st, sc, n, dev = self.state, self.scratch, self.n, self.device
         self.launch_grid()
-        wp.launch(reorder.grid_order, n, [self.grid.id, sc.perm], device=dev)
+        perm0, flags, pos = sc.fs, sc.nneigh, sc.perm_tmp  # fs, nneigh: derived, recomputed every stage
+        wp.launch(reorder.grid_order, n, [self.grid.id, perm0], device=dev)
+        wp.launch(reorder.fluid_flags, n, [perm0, st.kind, flags], device=dev)
+        wp.utils.array_scan(flags, pos, inclusive=False)
+        wp.launch(reorder.fluid_first, n, [perm0, flags, pos, n, sc.perm], device=dev)
         tmp = {"vec3": (reorder.gather_vec3, sc.acc_x), "float": (reorder.gather_float, sc.acc_r),
                "int": (reorder.gather_int, sc.nneigh)}
         for dtype, arrays in st.permuted().items():

@@ -80,6 +80,7 @@ class Scratch:
         self.time = wp.zeros(1, dtype=wp.float64, device=device)
         self.t_target = wp.zeros(1, dtype=wp.float64, device=device)  # the next output time (steps never pass it)
         self.perm = wp.zeros(n, dtype=wp.int32, device=device)  # reorder permutation
+        self.perm_tmp = wp.zeros(n, dtype=wp.int32, device=device)
         self.step = wp.zeros(1, dtype=wp.int32, device=device)
         self.err_count = wp.zeros(3, dtype=wp.int32, device=device)
         self.err_index = wp.full(3, 2**31 - 1, dtype=wp.int32, device=device)

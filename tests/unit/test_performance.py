@@ -68,3 +68,14 @@ def test_bad_performance_settings(bad):
     with pytest.raises(ws.ConfigError) as e:
         ws.Performance(**bad)
     assert next(iter(bad)) in str(e.value)
+
+
+def test_reorder_puts_fluid_first_in_cell_order():
+    scene = ws.scenes.load("dam_break_2d", resolution=10)
+    sim = ws.Simulation(scene, device="cpu", quiet=True, performance=ws.Performance(reorder_every=1), check_every=1)
+    sim.advance(2)
+    st = sim.solver.state
+    kind, ids = st.kind.numpy(), st.id.numpy()
+    nf = sim.pset.n_fluid
+    assert np.all(kind[:nf] == 0) and np.all(kind[nf:] != 0)
+    assert np.array_equal(np.sort(ids), np.arange(sim.pset.n))  # a permutation: nothing lost or duplicated
