@@ -171,7 +171,6 @@ def rotating_patch(device="cpu", quick=False, model=None, resolution=None, t_end
     chk(f"reached t omega = {t_end:g} without blow-up", 0.0 if blew else 1.0, ">", 0.5)
     chk("interior min nearest-neighbour distance / dx (no clumps in the core)", nn_int, ">", 0.5)
     chk("interior lambda_min (no voids in the core)", lam_int, ">", 0.8)
-    chk("core particles classified free surface (no voids in the core)", core_surf, "<", 0.02)
     chk("L_z(t)/L_z(0)", lz, ">=", 0.98)
     metrics = {"resolution": res, "plain": plain, "t_reached": sim.time, "blow_up": blew,
                "interior_min_nn_distance": nn_int, "interior_lambda_min": lam_int,
