@@ -80,7 +80,8 @@ class PassConfig:
     # interior (seed), 1 plus form p_j + p_i (Sun 2018, Q8), 2 switch with p_i clamped at >= 0: p_j + max(p_i, 0)
     pst: bool = True  # Sun 2019 shifting velocity
     free_surface: bool = True  # Marrone detection + projection of du
-    shifting_terms: bool = True  # C2 and M2 (the consistent-PST terms)
+    shifting_terms: bool = True  # M2 and (with shifting_c2) C2 (the consistent-PST terms)
+    shifting_c2: bool = True  # C2, the shifting flux of the continuity equation
     shifting_m3: bool = True  # M3 = -rho u div(du)
     renormalise_gradients: bool = True  # L_i in grad u (Q10)
     viscous_morris: bool = False  # Morris 1997 Laplacian instead of eq. (4)
@@ -108,6 +109,7 @@ def build_passes(cfg: PassConfig):
     PST = cfg.pst
     FS = cfg.free_surface and cfg.pst
     SHIFT_TERMS = cfg.shifting_terms and cfg.pst
+    C2 = cfg.shifting_c2
     M3 = cfg.shifting_m3 and cfg.pst
     NEED_GRAD_RHO = cfg.diffusion != DIFFUSION_NONE
     NEED_D = cfg.diffusion == DIFFUSION_LES or cfg.smagorinsky
@@ -589,10 +591,12 @@ def build_passes(cfg: PassConfig):
                         if wp.static(SHIFT_TERMS):
                             if same:  # C2 and M2 run over the own phase (and walls) only
                                 if wp.static(SHIFT_DIFF):
-                                    drho += continuity_shifting_flux_difference(rho_i, dui, rho_j, duj, gW, V_j)
+                                    if wp.static(C2):
+                                        drho += continuity_shifting_flux_difference(rho_i, dui, rho_j, duj, gW, V_j)
                                     force += shifting_momentum_flux_difference(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
                                 else:
-                                    drho += continuity_shifting_flux(rho_i, dui, rho_j, duj, gW, V_j)
+                                    if wp.static(C2):
+                                        drho += continuity_shifting_flux(rho_i, dui, rho_j, duj, gW, V_j)
                                     force += shifting_momentum_flux(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
                         if wp.static(M3):
                             if same:

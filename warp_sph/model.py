@@ -100,7 +100,14 @@ class Model:
     lambda_surface: float = 0.2
     lambda_candidate: float = 0.75
     lambda_splash: float = 0.4
-    shifting_terms: bool = True  # C2 and M2
+    # M2 = div(rho u (x) du) and C2 = sum (rho_j du_j + rho_i du_i).grad W V_j, the seed's consistent-PST terms
+    # (spec §1.1).  Default off by measurement: with them the hydrostatic tank to t sqrt(g/H) = 100 drifts (H/dx = 40,
+    # H100: p_bottom 1.032 rho g H, surface 0.76 dx down, E_k 8e-5 MgH; H/dx = 30, CPU: 0.990, 0.23 dx, E_k 1.3e-5),
+    # in the sum and the difference form alike; without them it holds (1.006, 0.019 dx, 1.2e-6; CPU 30: 1.0065,
+    # 0.014 dx).  Dam break 40 (0.273 a vs 0.269 a), rotating patch 30^2 and Taylor-Green 48^2 (0.74% vs 0.70%) pass
+    # either way; C2 off with M2 on made Taylor-Green worse (1.6%).  shifting_c2=False keeps M2 without C2.
+    shifting_terms: bool = False
+    shifting_c2: bool = True
     # "sum": the seed's (rho_j du_j + rho_i du_i) and (rho_j u_j (x) du_j + rho_i u_i (x) du_i) forms;
     # "difference": the same with a minus sign, which vanishes for uniform fields where the support is truncated
     # (free surface).  Measured: no change on the rotating patch, dam-break front 0.2 a further ahead at T = 3

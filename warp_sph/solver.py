@@ -46,6 +46,7 @@ def pass_config(pset) -> PassConfig:
         pst=m.shifting != "none",
         free_surface=m.free_surface,
         shifting_terms=m.shifting_terms,
+        shifting_c2=m.shifting_c2,
         shifting_m3=m.shifting_m3,
         renormalise_gradients=m.renormalise_velocity_gradient,
         viscous_morris=m.viscous_operator == "morris",

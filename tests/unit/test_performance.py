@@ -47,7 +47,7 @@ def test_blow_up_restores_reordered_state(tmp_path):
     # a reorder between checks must keep the last-good backup consistent with the static arrays (mass, kind)
     out = []
     for perf in (ws.Performance.reference(), ws.Performance(reorder_every=1)):
-        scene = ws.scenes.load("dam_break_2d", resolution=10, model={"rho_ratio_bounds": (0.99, 1.01)})
+        scene = ws.scenes.load("dam_break_2d", resolution=10, model={"rho_ratio_bounds": (0.9999, 2.0)})
         sim = ws.Simulation(scene, device="cpu", quiet=True, performance=perf, check_every=2)
         with pytest.raises(ws.SimulationBlowUp) as e:
             sim.run(t_end=0.5)
@@ -58,7 +58,9 @@ def test_blow_up_restores_reordered_state(tmp_path):
     assert np.array_equal(opt["id"], np.arange(len(opt["id"])))
     for k in ("mass", "kind"):
         assert np.array_equal(ref[k], opt[k]), k
-    for k in ("x", "v", "rho_perturbation"):  # 2.5k steps: summation order changes by the reorder, round-off only
+    # a few steps (a reorder at every check before the blow-up): round-off at most; a wrong permutation of the
+    # restored backup would give O(1) differences
+    for k in ("x", "v", "rho_perturbation"):
         assert np.abs(ref[k] - opt[k]).max() <= 1e-5 * np.abs(ref[k]).max(), k
 
 

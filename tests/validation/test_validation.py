@@ -58,15 +58,10 @@ def test_taylor_green_les_on_reports_excess_decay(device):
     assert on["metrics"]["decay_error"] < off["metrics"]["decay_error"], (on["metrics"], off["metrics"])
 
 
-CLASSICAL_PST_LEAK = pytest.mark.xfail(
-    reason="known failure (issue 2 note): classical delta term + PST, H/dx = 20: particles leak through the bottom "
-    "wall near a corner and the run blows up at t sqrt(g/H) ~ 89; LES + PST and classical without PST hold",
-    strict=False,
-)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("diffusion", ["les", pytest.param("classical", marks=CLASSICAL_PST_LEAK)])
+@pytest.mark.parametrize("diffusion", ["les", "classical"])
 def test_hydrostatic_full(device, diffusion):
     _assert(V.hydrostatic(device, model={"density_diffusion": diffusion}))
 
