@@ -41,6 +41,7 @@ from .terms import (
     delta_les_diffusion,
     density_weighted_pressure_sum,
     interface_repulsion,
+    interface_repulsion_weighted,
     harmonic_mean,
     les_delta_coefficient,
     les_density_viscosity,
@@ -603,7 +604,10 @@ def build_passes(cfg: PassConfig):
                                 force += shifting_momentum_divergence(rho_i, ui, duj - dui, gW, V_j)
                         if wp.static(MULTI):
                             if not same:  # seed eq. (6): repulsion between the phases (Q3)
-                                force += interface_repulsion(prm.eps_int, pi, p[j], gW, V_j)
+                                if wp.static(WEIGHTED_INTERFACE):
+                                    force += interface_repulsion_weighted(prm.eps_int, rho_i, pi, rho_j, p[j], gW, V_j)
+                                else:
+                                    force += interface_repulsion(prm.eps_int, pi, p[j], gW, V_j)
                         if fluid_j and same:
                             if wp.static(DIFF != DIFFUSION_NONE):
                                 psi = renormalised_density_difference(

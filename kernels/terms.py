@@ -100,6 +100,14 @@ def interface_repulsion(eps: float, p_i: float, p_j: float, gW: wp.vec3, V_j: fl
 
 
 @wp.func
+def interface_repulsion_weighted(eps: float, rho_i: float, p_i: float, rho_j: float, p_j: float, gW: wp.vec3,
+                                 V_j: float):
+    # eq. (6) with |p| density-weighted like the cross-phase pressure: -eps 2 (rho_j |p_i| + rho_i |p_j|)/(rho_i +
+    # rho_j) grad_i W_ij V_j, so the light phase is not pushed by the heavy phase's pressure over the kernel
+    return gW * (-eps * 2.0 * (rho_j * wp.abs(p_i) + rho_i * wp.abs(p_j)) / (rho_i + rho_j) * V_j)
+
+
+@wp.func
 def pressure_force(F_ij: float, gW: wp.vec3, V_j: float):
     # M1: -F^p_ij grad_i W_ij V_j   (force per unit volume; divide by rho_i)
     return gW * (-F_ij * V_j)
