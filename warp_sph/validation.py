@@ -203,6 +203,28 @@ def poiseuille(device="cpu", quick=False, model=None, resolution=None, t_end=Non
     return _result("poiseuille", chk, metrics, t0, sim)
 
 
+# ---------------------------------------------------------------------------------------------- Rayleigh-Taylor §10.5
+def rayleigh_taylor_linear(device="cpu", resolution=100, a0=0.005, t_end=0.9, model=None):
+    """Linear RT growth (spec §10.5 quantitative test, issue 4): single wall-compatible mode cos(kx), seeded with the
+    eigenmode velocity; the growth rate fitted to ln|vertical-momentum mode| against the equal-nu viscous theory.
+    Not in CASES yet: the multiphase model is a first cut (issue 4)."""
+    t0 = time.perf_counter()
+    scene = ws.scenes.load("rayleigh_taylor_2d", resolution=resolution, model=model, a0=a0, mode="cos",
+                           seed_velocity=True)
+    sim = _run(scene, device, t_end, t_end / 18)
+    hist = sim.metrics_history
+    t = np.array([m["time"] for m in hist])
+    a = np.abs(np.array([m["vy_mode"] for m in hist]))
+    use = t >= 0.1 * t_end
+    sigma = float(np.polyfit(t[use], np.log(a[use]), 1)[0]) if np.count_nonzero(use) > 2 else float("nan")
+    theory = scene.info["sigma_theory"]
+    chk = Check()
+    chk("|sigma_SPH / sigma_theory - 1|", abs(sigma / theory - 1.0), "<", 0.10)
+    metrics = {"resolution": resolution, "sigma": sigma, "sigma_theory": theory,
+               "sigma_inviscid": scene.info["sigma_inviscid"], "amplitude_series": a.tolist()}
+    return _result("rayleigh_taylor_linear", chk, metrics, t0, sim)
+
+
 def run_cases(cases=None, device="cpu", quick=False):
     """Run the named cases (all by default) and return their results."""
     cases = list(cases or CASES)
