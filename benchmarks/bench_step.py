@@ -1,6 +1,7 @@
 """Time the full delta-LES-SPH RK4 step on `dam_break_3d` at several particle counts.
 
-    python benchmarks/bench_step.py --device cuda --sizes 1e5,1e6,8e6 --steps 20 --json out.json
+    python benchmarks/bench_step.py --device cuda [--sizes 1e6,8e6,27e6,50e6] [--steps 20] [--shuffle] [--paths ...]
+        [--json out.json]
 
 Prints, per size: fluid/total particles, ms per step, particle-steps/s (fluid particles x steps / s), neighbour
 interactions/s (fluid pair visits of the two full passes, gradients and RHS, x stages / s; the
@@ -112,7 +113,7 @@ def bench_size(n_target, device, steps, model=None, path="optimised", shuffle=Fa
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--device", default="cuda" if "--cpu" not in (argv or sys.argv) else "cpu")
-    ap.add_argument("--sizes", default="1e5,1e6,8e6", help="target fluid particle counts, comma separated")
+    ap.add_argument("--sizes", default="1e6,8e6,27e6,50e6", help="target fluid particle counts, comma separated")
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--paths", default="reference,optimised", help="code paths to time, comma separated")
     ap.add_argument("--shuffle", action="store_true", help="start from a random particle order (as after mixing)")

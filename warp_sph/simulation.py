@@ -1,6 +1,7 @@
 """Simulation: the run loop around the Solver — output times, snapshots, blow-up checks, progress, restart."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -465,6 +466,7 @@ class Simulation:
             "wall_seconds": self.wall_seconds,
             "particle_steps_per_second": rate,
             "model": self.model.to_dict(),
+            "performance": dataclasses.asdict(self.performance),
             "scene_info": (self.scene.info if self.scene is not None else {}),
             "metrics": self.metrics_history,
             "snapshots": [os.path.basename(p) for p in self.snapshot_files],
