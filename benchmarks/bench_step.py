@@ -57,7 +57,8 @@ def time_passes(solver, reps=5):
     return out
 
 
-PATHS = {"reference": ws.Performance.reference, "optimised": ws.Performance}
+PATHS = {"reference": ws.Performance.reference, "optimised": ws.Performance,
+         "optimised_half_cells": lambda: ws.Performance(grid_cell_factor=0.5)}
 
 
 def bench_size(n_target, device, steps, model=None, path="optimised", shuffle=False):
@@ -96,7 +97,8 @@ def bench_size(n_target, device, steps, model=None, path="optimised", shuffle=Fa
     return {
         "path": path,
         "shuffled": shuffle,
-        "performance": {k: getattr(sim_perf, k) for k in ("reorder_every", "cuda_graph", "surface_scatter")},
+        "performance": {k: getattr(sim_perf, k) for k in ("reorder_every", "cuda_graph", "surface_scatter",
+                                                           "grid_cell_factor")},
         "target": n_target,
         "resolution": res,
         "fluid": nf,

@@ -28,8 +28,10 @@ def grid_dims(domain_lo, domain_hi, cell, dim, n_particles, max_cells=MAX_CELLS)
 class NeighbourGrid:
     """Owns the wp.HashGrid of one simulation."""
 
-    def __init__(self, domain_lo, domain_hi, support_radius, dim, n_particles, device):
-        self.cell = float(support_radius) * 1.0001
+    def __init__(self, domain_lo, domain_hi, support_radius, dim, n_particles, device, cell_factor=1.0):
+        # cell width = cell_factor x support radius: the query visits the cells overlapping [x - R, x + R], so
+        # cells of R/2 visit 5^dim smaller cells and test ~40% fewer candidates in 3D than cells of R
+        self.cell = float(support_radius) * float(cell_factor) * 1.0001
         self.dims = grid_dims(domain_lo, domain_hi, self.cell, dim, n_particles)
         self.grid = wp.HashGrid(*self.dims, device=device)
         self.grid.reserve(max(1, n_particles))

@@ -20,11 +20,12 @@ class Performance:
     reorder_every: int | None = None
     cuda_graph: bool | None = None
     surface_scatter: bool = True
+    grid_cell_factor: float = 1.0  # hash-grid cell width / support radius (0.5: fewer candidate tests per query)
 
     @classmethod
     def reference(cls) -> "Performance":
         """The unoptimised reference path the benchmarks compare against."""
-        return cls(reorder_every=0, cuda_graph=False, surface_scatter=False)
+        return cls(reorder_every=0, cuda_graph=False, surface_scatter=False, grid_cell_factor=1.0)
 
     def __post_init__(self):
         r = self.reorder_every
@@ -32,6 +33,9 @@ class Performance:
             raise ConfigError(f"Performance.reorder_every must be an integer >= 0 (0 = never) or None, got {r!r}")
         if self.cuda_graph not in (None, True, False):
             raise ConfigError(f"Performance.cuda_graph must be True, False or None, got {self.cuda_graph!r}")
+        f = self.grid_cell_factor
+        if isinstance(f, bool) or not isinstance(f, (int, float)) or not 0.2 <= f <= 1.0:
+            raise ConfigError(f"Performance.grid_cell_factor must be a number in [0.2, 1], got {f!r}")
         if self.surface_scatter not in (True, False):
             raise ConfigError(f"Performance.surface_scatter must be True or False, got {self.surface_scatter!r}")
 
@@ -39,4 +43,5 @@ class Performance:
         """The settings with the device defaults filled in."""
         r = self.reorder_every if self.reorder_every is not None else (check_every if device.is_cuda else 0)
         g = bool(device.is_cuda) if self.cuda_graph is None else (self.cuda_graph and device.is_cuda)
-        return Performance(reorder_every=int(r), cuda_graph=g, surface_scatter=self.surface_scatter)
+        return Performance(reorder_every=int(r), cuda_graph=g, surface_scatter=self.surface_scatter,
+                           grid_cell_factor=float(self.grid_cell_factor))

@@ -146,7 +146,8 @@ class Simulation:
         self.reorder_every = self.performance.reorder_every
         self._last_reorder = None
         with wp.ScopedDevice(self.device):
-            self.solver = Solver(pset, self.device, surface_scatter=self.performance.surface_scatter)
+            self.solver = Solver(pset, self.device, surface_scatter=self.performance.surface_scatter,
+                                 grid_cell_factor=self.performance.grid_cell_factor)
         self.solver.use_graph = self.performance.cuda_graph
         sc = self.solver.scratch
         sc.time.assign(np.array([t0], np.float64))

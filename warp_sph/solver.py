@@ -115,7 +115,7 @@ def make_params(pset) -> SPHParams:
 class Solver:
     """Owns the kernels (compiled for the model's switches), the neighbour grid and the scratch arrays."""
 
-    def __init__(self, pset, device, surface_scatter=True, store_renormalisation=False):
+    def __init__(self, pset, device, surface_scatter=True, store_renormalisation=False, grid_cell_factor=1.0):
         self.pset = pset
         self.model = pset.model
         self.device = device
@@ -127,7 +127,8 @@ class Solver:
         self.has_walls = pset.n_wall > 0
         self.state = ParticleState(pset, device)
         self.scratch = Scratch(self.n, device, store_renormalisation, multiphase=self.cfg.multiphase)
-        self.grid = NeighbourGrid(pset.domain_lo, pset.domain_hi, self.prm.R, pset.dim, self.n, device)
+        self.grid = NeighbourGrid(pset.domain_lo, pset.domain_hi, self.prm.R, pset.dim, self.n, device,
+                                  cell_factor=grid_cell_factor)
         self.stages, self.w_final = RK_TABLES[self.model.integrator]
         self.dt_fixed = float(self.model.dt or 0.0)
         self.dt_max = float(self.model.dt_max or 1.0e30)
