@@ -143,7 +143,6 @@ class Simulation:
         if not isinstance(performance, Performance):
             raise ConfigError(f"performance must be a warp_sph.Performance, got {type(performance).__name__}")
         self.performance = performance.resolved(self.device, self.check_every)
-        self.reorder_every = self.performance.reorder_every
         self._last_reorder = None
         with wp.ScopedDevice(self.device):
             self.solver = Solver(pset, self.device, surface_scatter=self.performance.surface_scatter,
@@ -314,7 +313,8 @@ class Simulation:
         errs = sc.err_count.numpy()
         if np.any(errs > 0):
             self._blow_up(errs, sc.err_index.numpy())
-        if self.reorder_every > 0 and (self._last_reorder is None or self._step - self._last_reorder >= self.reorder_every):
+        every = self.performance.reorder_every
+        if every > 0 and (self._last_reorder is None or self._step - self._last_reorder >= every):
             with wp.ScopedDevice(self.device):
                 self.solver.reorder()  # a good state, so the backup below is taken in the new order
             self._last_reorder = self._step

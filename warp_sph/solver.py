@@ -145,7 +145,8 @@ class Solver:
 
     def launch_walls(self):
         st = self.state
-        wp.launch(self.passes.walls, self.n, [self.grid.id, st.x, st.v, st.rhop, st.kind, st.phase, st.p, st.v_ext, self.prm,
+        wp.launch(self.passes.walls, self.n,
+                  [self.grid.id, st.x, st.v, st.rhop, st.kind, st.phase, st.p, st.v_ext, self.prm,
                    self.scratch.p_wall_other],
                   device=self.device)
 
@@ -154,7 +155,8 @@ class Solver:
         wp.launch(
             self.passes.gradients, self.n,
             [self.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, st.phase, st.p, sc.p_wall_other, self.prm,
-             int(update_shift), sc.other_dir, sc.L, sc.lam, sc.nrm, sc.grad_rho, sc.norm_D, sc.du, sc.nneigh, sc.wall_dir, sc.nrm_raw],
+             int(update_shift), sc.other_dir, sc.L, sc.lam, sc.nrm, sc.grad_rho, sc.norm_D, sc.du, sc.nneigh,
+             sc.wall_dir, sc.nrm_raw],
             device=self.device,
         )
 
@@ -169,7 +171,8 @@ class Solver:
             wp.launch(self.passes.mark_vicinity, self.n, [self.grid.id, st.x, st.kind, self.prm, sc.fs],
                       device=self.device)
         wp.launch(self.passes.shift, self.n,
-                  [self.grid.id, st.x, st.kind, sc.nrm_raw, sc.wall_dir, sc.other_dir, self.prm, sc.fs, sc.du], device=self.device)
+                  [self.grid.id, st.x, st.kind, sc.nrm_raw, sc.wall_dir, sc.other_dir, self.prm, sc.fs, sc.du],
+                  device=self.device)
 
     def launch_rhs(self, reduce_stats=False):
         st, sc = self.state, self.scratch
