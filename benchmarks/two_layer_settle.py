@@ -33,7 +33,7 @@ ap.add_argument("--json", default=None)
 ap.add_argument("--air-c0", type=float, default=None)
 a = ap.parse_args()
 
-mod = importlib.import_module(f"scenes.{a.scene}")
+mod = importlib.import_module(f"warp_sph.scenes.{a.scene}")
 ov = {}
 for s in a.set:
     k, v = s.split("=", 1); ov[k] = coerce_model_value(k, v)
