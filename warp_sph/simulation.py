@@ -430,7 +430,7 @@ class Simulation:
                 extra = (f"; rho/rho0 of the flagged particles in [{rng[0]:.4f}, {rng[1]:.4f}]"
                          if code == int(ERR_DENSITY) else "")
                 if len(hit) == 0:  # deleted by an outlet since
-                    lines.append(f"  {name}: {errs[code]} particle(s); first #{int(idx[code])} (since removed){extra}")
+                    lines.append(f"  {name}: {errs[code]} flag(s) (particle-steps since the last check); first #{int(idx[code])} (since removed){extra}")
                     diag[name] = {"count": int(errs[code]), "particle": int(idx[code])}
                     continue
                 i = int(hit[0])
@@ -441,7 +441,7 @@ class Simulation:
                 diag[name].update(where)
                 if code == int(ERR_DENSITY):
                     diag[name]["rho_ratio_range"] = [float(rng[0]), float(rng[1])]
-                lines.append(f"  {name}: {errs[code]} particle(s); first #{pid[i]} at x={np.round(x[i,:dim],5).tolist()} "
+                lines.append(f"  {name}: {errs[code]} flag(s) (particle-steps since the last check); first #{pid[i]} at x={np.round(x[i,:dim],5).tolist()} "
                              f"v={np.round(v[i,:dim],4).tolist()} rho/rho0={ratio:.4f} (phase {ph[i]}, at the check"
                              + "".join(f", {k.replace('_', ' ')} {val}" for k, val in where.items()) + ")" + extra)
         # restore the last good state and keep it on disk

@@ -247,7 +247,7 @@ def test_blow_up_exits_3_and_keeps_last_good(tmp_path, capsys):
     assert rc == 3, err
     assert "Traceback" not in err
     assert "blew up" in err
-    assert "particle(s); first #" in err  # names the particle: index, position, velocity, density ratio
+    assert "flag(s) (particle-steps since the last check); first #" in err  # names the particle: index, position, velocity, density ratio
     assert "last_good.h5" in err
     snap = read_snapshot(str(out_dir / "last_good.h5"))
     assert snap["scene"] == "dam_break_2d"

@@ -109,7 +109,7 @@ class DistributedSimulation(Simulation):
             if errs[code] > 0:
                 hit = np.nonzero(pid == int(idx[code]))[0]  # idx holds particle ids
                 where = f" at x={np.round(x[int(hit[0]), :self.pset.dim], 5).tolist()}" if len(hit) else ""
-                lines.append(f"  rank {self.comm.rank}: {name}: {errs[code]} particle(s); first #{int(idx[code])}"
+                lines.append(f"  rank {self.comm.rank}: {name}: {errs[code]} flag(s) (particle-steps since the last check); first #{int(idx[code])}"
                              + where)
         lines = sum(self.comm.allgather(lines), [])
         kept = self._keep_last_output()
