@@ -195,6 +195,10 @@ def add_arguments(ap):
     ap.add_argument("--out", default="benchmarks/results", metavar="DIR", help="output folder (JSON, PNG, SVG)")
     ap.add_argument("--case", action="append", metavar="CASE", help=f"only these cases ({', '.join(SCENES)})")
     ap.add_argument("--variant", action="append", metavar="NAME", help=f"only these variants ({', '.join(VARIANTS)})")
+    ap.add_argument("--warm-jobs", type=int, default=0, metavar="N",
+                    help="first compile every (case, variant) pair's kernels in N parallel processes (they land in "
+                         "Warp's kernel cache, so the timed runs load them instead of compiling one after another)")
+    ap.add_argument("--warm-only", action="store_true", help=argparse.SUPPRESS)  # one warm-up process of --warm-jobs
 
 
 def main_args(a):
@@ -206,8 +210,38 @@ def main_args(a):
         init_warp()
         device = "cuda" if wp.is_cuda_available() else "cpu"
     mode = "tiny" if a.tiny else ("quick" if a.quick else "full")
+    if a.warm_jobs < 0:
+        raise ws.ConfigError(f"--warm-jobs must be >= 0, got {a.warm_jobs}")
+    cases, variants = list(a.case or LADDERS[mode]), list(a.variant or VARIANTS)
+    if a.warm_only:
+        for case in cases:
+            for v in variants:
+                warm_up(case, v, LADDERS[mode][case][0][0], device)
+        return 0
+    if a.warm_jobs > 0:
+        warm_parallel(device, mode, cases, variants, a.warm_jobs)
     run(device, mode, a.out, a.case, a.variant)
     return 0
+
+
+def warm_parallel(device, mode, cases, variants, jobs, log=print):
+    """Compile the kernels of every (case, variant) pair in `jobs` parallel processes (Warp's on-disk kernel cache);
+    the compile time stays out of the timed runs either way, this only shortens the whole benchmark."""
+    import subprocess
+    from concurrent.futures import ThreadPoolExecutor
+
+    flag = {"tiny": ["--tiny"], "quick": ["--quick"], "full": []}[mode]
+    t0 = time.perf_counter()
+
+    def one(pair):
+        cmd = [sys.executable, os.path.abspath(__file__), "--warm-only", "--device", device, "--case", pair[0],
+               "--variant", pair[1]] + flag
+        return pair, subprocess.run(cmd, capture_output=True, text=True).returncode
+
+    with ThreadPoolExecutor(max_workers=jobs) as ex:
+        failed = [p for p, rc in ex.map(one, [(c, v) for c in cases for v in variants]) if rc != 0]
+    log(f"[accuracy] kernels compiled in {time.perf_counter() - t0:.0f} s ({jobs} processes)"
+        + (f"; warm-up failed for {failed} (compiled again in the run)" if failed else ""))
 
 
 def replot(path):

@@ -57,7 +57,7 @@ case "$what" in
       --t-end ${3:-12} --out "$out" 2>&1 | grep -v "^Module" | tail -12 ;;
   accuracy)
     # issue 8 acceptance 1: the full ladders on the GPU (charts and JSON under $out/accuracy)
-    python3 benchmarks/accuracy.py --device cuda --out "$out/accuracy" "$@" 2>&1 | grep -v "^Module" | tail -40 ;;
+    python3 benchmarks/accuracy.py --device cuda --warm-jobs ${WARM_JOBS:-10} --out "$out/accuracy" "$@" 2>&1 | grep -v "^Module" | tail -40 ;;
   pytest)
     WARP_SPH_TEST_DEVICE=cuda python3 -m pytest tests -q -ra --runslow -p no:cacheprovider 2>&1 \
       | tee "$out/pytest_cuda.log" | tail -40 ;;
