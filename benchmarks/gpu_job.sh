@@ -10,7 +10,8 @@
 #   bash benchmarks/gpu_job.sh davinci [res] [phases] [steps]   davinci_jet step time and projection (issue 5)
 #   bash benchmarks/gpu_job.sh dvrun res phases t_end [KEY=VALUE...]   davinci_jet run in /tmp/dv_res_phases,
 #        continued from its last snapshot when that folder exists (the machine stays warm between calls); the
-#        summary, the log and the renders of the last snapshot come back under $OUT
+#        summary, the log and the renders of the last snapshot come back under $OUT; DVTIMEOUT=S interrupts the
+#        run (SIGINT: summary written, snapshots kept) after S seconds
 set -uo pipefail
 what=${1:-bench}; shift || true
 out=${OUT:-gpu_out}; mkdir -p "$out"
@@ -40,10 +41,10 @@ case "$what" in
     last=$(ls $d/snapshot_*.h5 2>/dev/null | tail -1)
     if [ -n "$last" ]; then
       cp $d/summary.json "$out/summary_before_$(basename $last .h5).json"
-      python3 -m warp_sph.cli run davinci_jet --resolution $res --t-end $te --out $d --device ${DEV:-cuda} --restart $last \
+      timeout -s INT ${DVTIMEOUT:-86400} python3 -m warp_sph.cli run davinci_jet --resolution $res --t-end $te --out $d --device ${DEV:-cuda} --restart $last \
         --output-every 0.25 2>&1 | grep -v "^Module" | tail -25
     else
-      python3 -m warp_sph.cli run davinci_jet --resolution $res --t-end $te --out $d --device ${DEV:-cuda} --set phases=$ph \
+      timeout -s INT ${DVTIMEOUT:-86400} python3 -m warp_sph.cli run davinci_jet --resolution $res --t-end $te --out $d --device ${DEV:-cuda} --set phases=$ph \
         --output-every 0.25 "${sets[@]}" 2>&1 | grep -v "^Module" | tail -25
     fi
     cp $d/summary.json "$out/summary_dv_${res}_${ph}.json"
