@@ -9,6 +9,10 @@ ERR_DENSITY = wp.constant(1)
 ERR_DOMAIN = wp.constant(2)
 N_ERR = 3
 ERR_NAMES = ("NaN or infinite value", "density ratio out of bounds", "particle left the domain")
+# an output time counts as reached when less than this fraction of a step is left: a fixed float32 dt summed in float64
+# misses the target by ~1e-9 s after a hundred steps, and 1e-6 of the step took one more (sliver) step per output
+TARGET_TOL = 1.0e-4
+_TARGET_TOL = wp.constant(TARGET_TOL)
 
 
 @wp.func
@@ -182,7 +186,7 @@ def compute_dt(
     dt_limits[2] = dt_v
     dt_limits[3] = dt_d
     remaining = t_target[0] - time[0]
-    if remaining <= wp.float64(1.0e-6) * wp.float64(dt):
+    if remaining <= wp.float64(_TARGET_TOL) * wp.float64(dt):
         dt = 0.0  # target reached: further steps of the batch are no-ops
     elif wp.float64(dt) > remaining:
         dt = float(remaining)

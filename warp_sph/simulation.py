@@ -12,7 +12,7 @@ import time as _time
 import numpy as np
 import warp as wp
 
-from warp_sph.kernels.integrate import ERR_DENSITY, ERR_NAMES
+from warp_sph.kernels.integrate import ERR_DENSITY, ERR_NAMES, TARGET_TOL
 from warp_sph.kernels.shifting import FS_NAMES
 from warp_sph.state import ERR_RHO_RESET
 
@@ -279,16 +279,16 @@ class Simulation:
 
     def _reached(self, target):
         remaining = target - self._time
-        if remaining <= 1.0e-6 * max(self._dt_last_nonzero, 1e-30):
+        if remaining <= TARGET_TOL * max(self._dt_last_nonzero, 1e-30):
             return True
         if not self._dt <= 0.0:
             return False
-        # The device skipped the last step (dt = 0).  Either it found the target reached (remaining <= 1e-6 of its
+        # The device skipped the last step (dt = 0).  Either it found the target reached (remaining <= TARGET_TOL of its
         # unclamped dt, which can be much larger than the last non-zero step when that one was clamped, and is the
         # only dt known right after a restart), or the step size itself collapsed to zero (an unbounded acceleration
         # or diffusivity).  Both used to loop for ever.
         dt_free = self._unclamped_dt()
-        if remaining <= 1.0e-6 * dt_free * (1.0 + 1.0e-3):
+        if remaining <= TARGET_TOL * dt_free * (1.0 + 1.0e-3):
             return True
         self._stalled(target)
 
