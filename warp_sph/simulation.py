@@ -416,9 +416,11 @@ class Simulation:
             out["free_surface_class"] = FS_NAMES[c] if 0 <= c < len(FS_NAMES) else c
         return out
 
-    def _blow_up(self, errs, idx):
+    def _flag_report(self, errs, idx, label):
+        """One line (and a diagnostics entry) per error code: how many flags, and the flagged particle of lowest id
+        with its position, velocity, density ratio, phase and free-surface context in the current state."""
         st = self.solver.state
-        x, v, rp = st.x.numpy(), st.v.numpy(), st.rhop.numpy()  # state at the end of the failed batch
+        x, v, rp = st.x.numpy(), st.v.numpy(), st.rhop.numpy()
         pid, ph = st.id.numpy(), st.phase.numpy()  # idx holds particle ids (the arrays may be reordered)
         rho0 = np.array([self.model.rho0] + [q.rho0 for q in self.model.phases])
         rng = self.solver.scratch.err_rho.numpy()
@@ -430,7 +432,7 @@ class Simulation:
                 extra = (f"; rho/rho0 of the flagged particles in [{rng[0]:.4f}, {rng[1]:.4f}]"
                          if code == int(ERR_DENSITY) else "")
                 if len(hit) == 0:  # deleted by an outlet since
-                    lines.append(f"  {name}: {errs[code]} flag(s) (particle-steps since the last check); first #{int(idx[code])} (since removed){extra}")
+                    lines.append(f"  {name}: {errs[code]} {label}; first #{int(idx[code])} (since removed){extra}")
                     diag[name] = {"count": int(errs[code]), "particle": int(idx[code])}
                     continue
                 i = int(hit[0])
@@ -441,22 +443,55 @@ class Simulation:
                 diag[name].update(where)
                 if code == int(ERR_DENSITY):
                     diag[name]["rho_ratio_range"] = [float(rng[0]), float(rng[1])]
-                lines.append(f"  {name}: {errs[code]} flag(s) (particle-steps since the last check); first #{pid[i]} at x={np.round(x[i,:dim],5).tolist()} "
-                             f"v={np.round(v[i,:dim],4).tolist()} rho/rho0={ratio:.4f} (phase {ph[i]}, at the check"
+                lines.append(f"  {name}: {errs[code]} {label}; first #{pid[i]} at x={np.round(x[i,:dim],5).tolist()} "
+                             f"v={np.round(v[i,:dim],4).tolist()} rho/rho0={ratio:.4f} (phase {ph[i]}"
                              + "".join(f", {k.replace('_', ' ')} {val}" for k, val in where.items()) + ")" + extra)
-        # restore the last good state and keep it on disk
-        self._restore_backup()
+        return lines, diag
+
+    def _reset_flags(self):
         sc = self.solver.scratch
         sc.err_count.zero_()
         sc.err_index.fill_(2**31 - 1)
         sc.err_rho.assign(np.array(ERR_RHO_RESET, np.float32))
+
+    def _replay_to_first_flag(self):
+        """Re-run the failed batch one step at a time from the last good state (a cold path of at most check_every
+        steps) and return (step, time, err_count, err_index) at the first step that flags a particle; None when the
+        replay does not fail (then the batch's own report stands).  By the end of a batch a NaN has spread (through
+        the neighbours and the reorder) and its lowest id says nothing of where it began; at the first flagged step
+        the flagged particles are the origin."""
+        sc = self.solver.scratch
+        self._restore_backup()
+        self._reset_flags()
+        with wp.ScopedDevice(self.device):
+            for _ in range(self.check_every):
+                self.solver.run_steps(1)
+                errs = sc.err_count.numpy()
+                if np.any(errs > 0):
+                    return int(sc.step.numpy()[0]), float(sc.time.numpy()[0]), errs, sc.err_index.numpy()
+        return None
+
+    def _blow_up(self, errs, idx):
+        lines, diag = self._flag_report(errs, idx, "flag(s) (particle-steps since the last check)")
+        lines = [ln.replace(" (phase", " (at the check, phase", 1) for ln in lines]
+        first = self._replay_to_first_flag() if self.check_every > 1 else None
+        if first is not None:
+            step, t, errs1, idx1 = first
+            lines1, diag = self._flag_report(errs1, idx1, "particle(s) flagged at that step")
+            for d in diag.values():
+                d.update(first_step=step, first_time=t)
+            lines = ([f"  first flagged at step {step} (t={t:.6g} s; the batch replayed one step at a time):"] + lines1
+                     + ["  at the check (the end of the batch):"] + lines)
+        # restore the last good state and keep it on disk
+        self._restore_backup()
+        self._reset_flags()
         path = None
         if self.out_dir is not None:
             path = os.path.join(self.out_dir, "last_good.h5")
             self.save(path)
         self.last_good_path = path
         msg = (f"simulation blew up between t={self._backup_time:.6g} s (step {self._backup_step}) and the next check"
-               f" (dt={self._dt:.3g} s):\n" + "\n".join(lines))
+               f" (dt={(self._dt or self._dt_last_nonzero):.3g} s):\n" + "\n".join(lines))
         if path:
             msg += f"\nlast good state written to {path}"
         else:

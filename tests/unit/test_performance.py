@@ -67,6 +67,9 @@ def test_blow_up_restores_reordered_state(tmp_path):
         # the fluid are different failures)
         assert d["free_surface_class"] in ("interior", "vicinity", "surface", "splash") and d["neighbours"] >= 0, d
         assert "free surface class" in str(e.value) and "neighbours" in str(e.value)
+        # the batch is replayed one step at a time: the report names the first step that flagged a particle
+        assert sim.step_count < d["first_step"] <= sim.step_count + 2, (d, sim.step_count)
+        assert f"first flagged at step {d['first_step']}" in str(e.value)
         out.append((sim.step_count, sim.snapshot()))
     (s_ref, ref), (s_opt, opt) = out
     assert s_ref == s_opt
