@@ -416,9 +416,10 @@ class Simulation:
             out["free_surface_class"] = FS_NAMES[c] if 0 <= c < len(FS_NAMES) else c
         return out
 
-    def _flag_report(self, errs, idx, label):
+    def _flag_report(self, errs, idx, label, when=""):
         """One line (and a diagnostics entry) per error code: how many flags, and the flagged particle of lowest id
-        with its position, velocity, density ratio, phase and free-surface context in the current state."""
+        with its position, velocity, density ratio, phase and free-surface context in the current state (`when`
+        prefixes that context, e.g. "at the check, ")."""
         st = self.solver.state
         x, v, rp = st.x.numpy(), st.v.numpy(), st.rhop.numpy()
         pid, ph = st.id.numpy(), st.phase.numpy()  # idx holds particle ids (the arrays may be reordered)
@@ -444,7 +445,7 @@ class Simulation:
                 if code == int(ERR_DENSITY):
                     diag[name]["rho_ratio_range"] = [float(rng[0]), float(rng[1])]
                 lines.append(f"  {name}: {errs[code]} {label}; first #{pid[i]} at x={np.round(x[i,:dim],5).tolist()} "
-                             f"v={np.round(v[i,:dim],4).tolist()} rho/rho0={ratio:.4f} (phase {ph[i]}"
+                             f"v={np.round(v[i,:dim],4).tolist()} rho/rho0={ratio:.4f} ({when}phase {ph[i]}"
                              + "".join(f", {k.replace('_', ' ')} {val}" for k, val in where.items()) + ")" + extra)
         return lines, diag
 
@@ -472,8 +473,7 @@ class Simulation:
         return None
 
     def _blow_up(self, errs, idx):
-        lines, diag = self._flag_report(errs, idx, "flag(s) (particle-steps since the last check)")
-        lines = [ln.replace(" (phase", " (at the check, phase", 1) for ln in lines]
+        lines, diag = self._flag_report(errs, idx, "flag(s) (particle-steps since the last check)", "at the check, ")
         first = self._replay_to_first_flag() if self.check_every > 1 else None
         if first is not None:
             step, t, errs1, idx1 = first
