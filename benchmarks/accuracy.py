@@ -103,12 +103,7 @@ def warm_up(case, variant, res, device):
     sim.snapshot()
 
 
-def run(device="cpu", mode="quick", out_dir="benchmarks/results", cases=None, variants=None, log=print, merge=None):
-    """merge (default: when cases or variants are named): add to / replace in an existing results file."""
-    if merge is None:
-        merge = bool(cases or variants)
-    if mode not in LADDERS:
-        raise ws.ConfigError(f"mode must be one of {list(LADDERS)}, got {mode!r}")
+def _checked_names(mode, cases, variants):
     cases = list(cases or LADDERS[mode])
     variants = list(variants or VARIANTS)
     for c in cases:
@@ -117,6 +112,16 @@ def run(device="cpu", mode="quick", out_dir="benchmarks/results", cases=None, va
     for v in variants:
         if v not in VARIANTS:
             raise ws.ConfigError(f"unknown variant {v!r}; available: {list(VARIANTS)}")
+    return cases, variants
+
+
+def run(device="cpu", mode="quick", out_dir="benchmarks/results", cases=None, variants=None, log=print, merge=None):
+    """merge (default: when cases or variants are named): add to / replace in an existing results file."""
+    if merge is None:
+        merge = bool(cases or variants)
+    if mode not in LADDERS:
+        raise ws.ConfigError(f"mode must be one of {list(LADDERS)}, got {mode!r}")
+    cases, variants = _checked_names(mode, cases, variants)
     from warp_sph.simulation import resolve_device
 
     dev = resolve_device(device)
@@ -210,16 +215,17 @@ def main_args(a):
         init_warp()
         device = "cuda" if wp.is_cuda_available() else "cpu"
     mode = "tiny" if a.tiny else ("quick" if a.quick else "full")
-    if a.warm_jobs < 0:
-        raise ws.ConfigError(f"--warm-jobs must be >= 0, got {a.warm_jobs}")
-    cases, variants = list(a.case or LADDERS[mode]), list(a.variant or VARIANTS)
-    if a.warm_only:
+    warm_jobs = getattr(a, "warm_jobs", 0)
+    if warm_jobs < 0:
+        raise ws.ConfigError(f"--warm-jobs must be >= 0, got {warm_jobs}")
+    cases, variants = _checked_names(mode, a.case, a.variant)
+    if getattr(a, "warm_only", False):
         for case in cases:
             for v in variants:
                 warm_up(case, v, LADDERS[mode][case][0][0], device)
         return 0
-    if a.warm_jobs > 0:
-        warm_parallel(device, mode, cases, variants, a.warm_jobs)
+    if warm_jobs > 0:
+        warm_parallel(device, mode, cases, variants, warm_jobs)
     run(device, mode, a.out, a.case, a.variant)
     return 0
 

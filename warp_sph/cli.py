@@ -448,6 +448,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder (default benchmarks/results)")
     b.add_argument("--case", action="append", metavar="CASE", help="only these cases (repeatable)")
     b.add_argument("--variant", action="append", metavar="NAME", help="only these variants (repeatable)")
+    b.add_argument("--warm-jobs", type=int, default=0, metavar="N",
+                   help="compile every (case, variant) pair's kernels in N parallel processes first (default 0: off)")
     q = sub.add_parser("post", help="post-process a run's snapshots: Q/vorticity, XDMF sidecar, USD (--usd)")
     q.add_argument("run_dir", metavar="RUN_DIR", help="the run's output folder (snapshot_*.h5)")
     q.add_argument("--q", default="200", metavar="Q", help="Q iso-surface value [1/s^2] (default 200)")

@@ -55,3 +55,18 @@ def test_bench_accuracy_bad_names(tmp_path, capsys):
     assert "unknown variant 'rk3'" in capsys.readouterr().err
     assert main(["bench", "accuracy", "--tiny", "--case", "poiseuille", "--out", str(tmp_path)]) == 2
     assert "unknown accuracy case 'poiseuille'" in capsys.readouterr().err
+    assert main(["bench", "accuracy", "--tiny", "--warm-jobs", "-1", "--out", str(tmp_path)]) == 2
+    assert "--warm-jobs must be >= 0" in capsys.readouterr().err
+    # a bad name is refused before any warm-up process starts
+    assert main(["bench", "accuracy", "--tiny", "--warm-jobs", "2", "--variant", "rk3", "--out", str(tmp_path)]) == 2
+    assert "unknown variant 'rk3'" in capsys.readouterr().err
+
+
+def test_bench_accuracy_warm_jobs_compile_then_run(tmp_path, capsys):
+    out = str(tmp_path / "res")
+    assert main(["bench", "accuracy", "--tiny", "--device", "cpu", "--case", "taylor_green", "--variant", "rk2",
+                 "--warm-jobs", "2", "--out", out]) == 0
+    text = capsys.readouterr().out
+    assert "kernels compiled in" in text and "warm-up failed" not in text
+    data = json.load(open(os.path.join(out, "accuracy_tiny_cpu.json")))
+    assert [p["variant"] for p in data["cases"]["taylor_green"]["points"]] == ["rk2", "rk2"]
