@@ -215,7 +215,7 @@ def main_args(a):
         init_warp()
         device = "cuda" if wp.is_cuda_available() else "cpu"
     mode = "tiny" if a.tiny else ("quick" if a.quick else "full")
-    warm_jobs = getattr(a, "warm_jobs", 0)
+    warm_jobs = a.warm_jobs  # both parsers (this file's and the CLI's) define it
     if warm_jobs < 0:
         raise ws.ConfigError(f"--warm-jobs must be >= 0, got {warm_jobs}")
     cases, variants = _checked_names(mode, a.case, a.variant)
