@@ -46,7 +46,7 @@ def main(argv=None):
     wp.synchronize_device(dev)
     wall = time.perf_counter() - t0
     dt_mean = (sim.time - t_sim0) / a.steps
-    lim = dict(zip(("acoustic", "force", "viscous", "density_diffusion"), sim._dt_limits().tolist()))
+    lim = sim.dt_limits()
     m = scene.metrics(sim.snapshot())
     ms = 1e3 * wall / a.steps
     steps_proj = a.project / dt_mean

@@ -51,7 +51,7 @@ def main(argv=None):
         except ws.SimulationBlowUp as e:
             blew = str(e).splitlines()[0]
             break
-        lim = sim._dt_limits()
+        lim = np.array(list(sim.dt_limits().values()))
         snap = sim.snapshot()
         nd = np.asarray(snap["norm_D"])[np.asarray(snap["kind"]) == 0]
         nd_max = float(nd.max()) if nd.size else 0.0

@@ -104,7 +104,7 @@ for k in range(1, n_out + 1):
             vv = st.v.numpy(); kk = st.kind.numpy()
             vv[: st.n][kk[: st.n] == 0] *= math.exp(-a.chunk * dt / a.tau)
             st.v.assign(vv)
-        if sim._dt <= 0: break
+        if sim.dt <= 0: break
     prm.gravity = wp.vec3(*(g_vec * gfac(sim.time)).tolist())
     record()
 print(f"wall {time.perf_counter()-wall0:.1f} s, steps {sim.step_count}")

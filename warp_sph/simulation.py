@@ -215,6 +215,15 @@ class Simulation:
         return self.pset.model
 
     @property
+    def dt(self) -> float:
+        """The last step taken [s] (read at the last host check; 0 before the first step)."""
+        return self._dt
+
+    def dt_limits(self) -> dict:
+        """The time-step limits of the last step [s], by name (kernels/integrate.py compute_dt; reads the device)."""
+        return dict(zip(self._LIMIT_NAMES, self._dt_limits().tolist()))
+
+    @property
     def n_fluid(self):
         """Fluid particles now (open boundaries change it at the host checks)."""
         return self._n_fluid

@@ -22,7 +22,7 @@ def one_step(device, **model):
     scene = ws.scenes.load("taylor_green_2d", resolution=N, model=dict(density_diffusion="les", **model))
     sim = ws.Simulation(scene, device=device, quiet=True, check_every=1)
     sim.advance(1)
-    lim = dict(zip(("acoustic", "force", "viscous", "delta"), sim._dt_limits().tolist()))
+    lim = sim.dt_limits()
     snap = sim.snapshot()
     nd = float(np.max(snap["norm_D"][snap["kind"] == 0]))
     return sim, lim, nd
@@ -37,10 +37,10 @@ def test_old_reading_delta_limit_binds_far_below_acoustic(device):
     # the discrete ||D|| of the lattice field: 4 pi U within 15% (the lattice samples |cos kx cos ky| <= 0.975 at
     # 20 per side and the kernel sum attenuates a sine at k h = 0.63 by ~10%; measured 0.873 of 4 pi U)
     assert nd == pytest.approx(ND_EXACT, rel=0.15)
-    assert lim["delta"] == pytest.approx(m.cfl_delta * h * h / ((m.C_delta * R) ** 2 * nd), rel=0.05)
-    assert lim["delta"] < m.cfl_delta * h * h / ((m.C_delta * R) ** 2 * 0.85 * ND_EXACT)
+    assert lim["density-diffusion"] == pytest.approx(m.cfl_delta * h * h / ((m.C_delta * R) ** 2 * nd), rel=0.05)
+    assert lim["density-diffusion"] < m.cfl_delta * h * h / ((m.C_delta * R) ** 2 * 0.85 * ND_EXACT)
     assert lim["acoustic"] == pytest.approx(m.cfl_acoustic * h / (C0 + U), rel=0.02)
-    assert lim["delta"] < 0.1 * lim["acoustic"]  # ~60x below: the collapse of spec Q5
+    assert lim["density-diffusion"] < 0.1 * lim["acoustic"]  # ~60x below: the collapse of spec Q5
 
 
 def test_default_reading_delta_limit_does_not_bind(device):
@@ -52,8 +52,8 @@ def test_default_reading_delta_limit_does_not_bind(device):
     assert nd == pytest.approx(ND_EXACT, rel=0.15)
     # the shear is strong enough that the cap is active: (C_delta R)^2 max||D|| > delta_cap h c0
     assert (m.C_delta * 2.0 * h) ** 2 * nd > m.delta_cap * h * C0
-    assert lim["delta"] == pytest.approx(m.cfl_delta * h / (m.delta_cap * C0), rel=1e-5)
-    assert lim["delta"] > lim["acoustic"]
+    assert lim["density-diffusion"] == pytest.approx(m.cfl_delta * h / (m.delta_cap * C0), rel=1e-5)
+    assert lim["density-diffusion"] > lim["acoustic"]
     assert min(lim.values()) == lim["acoustic"]
 
 
@@ -62,7 +62,7 @@ def test_delta_length_reading(device):
     sim, lim, nd = one_step(device, delta_cap=None, delta_length_dx=1.0)
     m = sim.model
     h, dx = sim.pset.h, sim.pset.dx
-    assert lim["delta"] == pytest.approx(m.cfl_delta * h * h / ((m.C_delta * dx) ** 2 * nd), rel=0.05)
+    assert lim["density-diffusion"] == pytest.approx(m.cfl_delta * h * h / ((m.C_delta * dx) ** 2 * nd), rel=0.05)
 
 
 @pytest.mark.parametrize("name,value", [("delta_cap", 0.0), ("delta_cap", -0.1), ("delta_cap", float("nan")),

@@ -10,7 +10,7 @@ def test_fixed_step_outputs_take_no_sliver_steps():
     probe = ws.Simulation(ws.scenes.load("hydrostatic_2d", resolution=6), device="cpu", quiet=True)
     probe.advance(1)
     # a step well inside the adaptive one whose float32 rounding is large (relative error ~5e-8)
-    cand = 0.37 * probe._dt * (1.0 + 1e-7 * np.arange(40))
+    cand = 0.37 * probe.dt * (1.0 + 1e-7 * np.arange(40))
     err = np.abs(cand.astype(np.float32).astype(np.float64) / cand - 1.0)
     dt = float(cand[np.argmax(err)])
     assert err.max() > 3e-8
