@@ -8,7 +8,7 @@
 #   bash benchmarks/gpu_job.sh post [res]              post-processing vs 20 solver steps (issue 6)
 #   bash benchmarks/gpu_job.sh render                  1080p frame, >= 1M triangles + 1M particles (issue 7)
 #   bash benchmarks/gpu_job.sh davinci [res] [phases] [steps]   davinci_jet step time and projection (issue 5)
-#   bash benchmarks/gpu_job.sh dvrun res phases t_end [KEY=VALUE...]   davinci_jet run in /tmp/dv_res_phases,
+#   bash benchmarks/gpu_job.sh dvrun res phases t_end [KEY=VALUE...]   davinci_jet run in ${DVDIR:-/tmp}/dv_res_phases,
 #        continued from its last snapshot when that folder exists (the machine stays warm between calls); the
 #        summary, the log and the renders of the last snapshot come back under $OUT; DVTIMEOUT=S interrupts the
 #        run (SIGINT: summary written, snapshots kept) after S seconds
@@ -37,16 +37,13 @@ case "$what" in
     python3 benchmarks/bench_davinci.py --device cuda --resolution ${1:-20} --phases ${2:-1} --steps ${3:-100} \
       --json "$out/bench_davinci_${1:-20}_${2:-1}.json" 2>&1 | grep -v "^Module" | tail -60 ;;
   dvrun)
-    res=$1; ph=$2; te=$3; shift 3; d=/tmp/dv_${res}_${ph}; sets=(); for kv in "$@"; do sets+=(--set "$kv"); done
-    last=$(ls $d/snapshot_*.h5 2>/dev/null | tail -1)
+    res=$1; ph=$2; te=$3; shift 3; d=${DVDIR:-/tmp}/dv_${res}_${ph}; sets=(); for kv in "$@"; do sets+=(--set "$kv"); done
+    last=$(ls $d/snapshot_*.h5 2>/dev/null | tail -1); from=(--set phases=$ph "${sets[@]}")
     if [ -n "$last" ]; then
-      cp $d/summary.json "$out/summary_before_$(basename $last .h5).json"
-      timeout -s INT ${DVTIMEOUT:-86400} python3 -m warp_sph.cli run davinci_jet --resolution $res --t-end $te --out $d --device ${DEV:-cuda} --restart $last \
-        --output-every 0.25 2>&1 | grep -v "^Module" | tail -25
-    else
-      timeout -s INT ${DVTIMEOUT:-86400} python3 -m warp_sph.cli run davinci_jet --resolution $res --t-end $te --out $d --device ${DEV:-cuda} --set phases=$ph \
-        --output-every 0.25 "${sets[@]}" 2>&1 | grep -v "^Module" | tail -25
+      cp $d/summary.json "$out/summary_before_$(basename $last .h5).json"; from=(--restart $last)
     fi
+    timeout -s INT ${DVTIMEOUT:-86400} python3 -m warp_sph.cli run davinci_jet --resolution $res --t-end $te --out $d \
+      --device ${DEV:-cuda} --output-every 0.25 "${from[@]}" 2>&1 | grep -v "^Module" | tail -25
     cp $d/summary.json "$out/summary_dv_${res}_${ph}.json"
     python3 benchmarks/snapshot_stats.py $d --top 3 > "$out/snapshot_stats_dv_${res}_${ph}.txt" 2>&1
     tail -24 "$out/snapshot_stats_dv_${res}_${ph}.txt"
