@@ -198,7 +198,7 @@ def add_arguments(ap):
     g.add_argument("--quick", action="store_true", help="short ladders that run on the CPU in a few minutes")
     g.add_argument("--tiny", action="store_true", help="the smallest ladders (CI smoke test, seconds)")
     ap.add_argument("--out", default="benchmarks/results", metavar="DIR", help="output folder (JSON, PNG, SVG)")
-    ap.add_argument("--case", action="append", metavar="CASE", help=f"only these cases ({', '.join(SCENES)})")
+    ap.add_argument("--case", action="append", metavar="CASE", help=f"only these cases ({', '.join(LADDERS['full'])})")
     ap.add_argument("--variant", action="append", metavar="NAME", help=f"only these variants ({', '.join(VARIANTS)})")
     ap.add_argument("--warm-jobs", type=int, default=0, metavar="N",
                     help="first compile every (case, variant) pair's kernels in N parallel processes (they land in "

@@ -407,9 +407,15 @@ def cmd_bench(args) -> int:
     spec = importlib.util.spec_from_file_location("warp_sph_bench_accuracy", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    if args.device is None:
-        args.device = _default_device()
-    return mod.main_args(args)
+    ap = _ArgumentParser(prog=f"{PROG} bench {args.benchmark}", description=mod.__doc__.split("\n\n")[0].replace("\n", " "))
+    mod.add_arguments(ap)  # one definition of the options: the benchmark's own
+    try:
+        a = ap.parse_args(args.options)
+    except SystemExit as e:  # --help
+        return int(e.code or 0) if not isinstance(e.code, str) else EXIT_CONFIG
+    if a.device is None:
+        a.device = _default_device()
+    return mod.main_args(a)
 
 
 # ---------------------------------------------------------------------------------------------- entry point
@@ -440,16 +446,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--quick", action="store_true", help="smaller, shorter versions of the cases")
     b = sub.add_parser("bench", help="benchmarks: `bench accuracy` = error vs wall time over resolutions and variants")
     b.add_argument("benchmark", choices=("accuracy",), help="accuracy: JSON + PNG/SVG charts in --out")
-    b.add_argument("--device", help="cpu, cuda or cuda:N (default: cuda if available, else cpu)")
-    bm = b.add_mutually_exclusive_group()
-    bm.add_argument("--quick", action="store_true", help="short ladders (CPU, a few minutes)")
-    bm.add_argument("--tiny", action="store_true", help="the smallest ladders (CI smoke test)")
-    b.add_argument("--out", default=os.path.join("benchmarks", "results"), metavar="DIR",
-                   help="output folder (default benchmarks/results)")
-    b.add_argument("--case", action="append", metavar="CASE", help="only these cases (repeatable)")
-    b.add_argument("--variant", action="append", metavar="NAME", help="only these variants (repeatable)")
-    b.add_argument("--warm-jobs", type=int, default=0, metavar="N",
-                   help="compile every (case, variant) pair's kernels in N parallel processes first (default 0: off)")
+    b.add_argument("options", nargs=argparse.REMAINDER, metavar="...",
+                   help="the benchmark's own options (`warp-sph bench accuracy --help`: --device, --quick, --tiny, "
+                        "--out, --case, --variant, --warm-jobs)")
     q = sub.add_parser("post", help="post-process a run's snapshots: Q/vorticity, XDMF sidecar, USD (--usd)")
     q.add_argument("run_dir", metavar="RUN_DIR", help="the run's output folder (snapshot_*.h5)")
     q.add_argument("--q", default="200", metavar="Q", help="Q iso-surface value [1/s^2] (default 200)")
@@ -506,6 +505,9 @@ def main(argv=None) -> int:
         return commands[args.command](args)
     except ConfigError as e:
         print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr)
+        return EXIT_CONFIG
+    except _UsageError as e:  # a command's own options (bench)
+        print(str(e), file=sys.stderr)
         return EXIT_CONFIG
     except SimulationBlowUp as e:  # from a command other than run (e.g. a validation case)
         print(f"{PROG}: {e}", file=sys.stderr)

@@ -70,3 +70,15 @@ def test_bench_accuracy_warm_jobs_compile_then_run(tmp_path, capsys):
     assert "kernels compiled in" in text and "warm-up failed" not in text
     data = json.load(open(os.path.join(out, "accuracy_tiny_cpu.json")))
     assert [p["variant"] for p in data["cases"]["taylor_green"]["points"]] == ["rk2", "rk2"]
+
+
+def test_bench_accuracy_options_are_the_benchmarks_own(tmp_path, capsys):
+    # the CLI hands the options to benchmarks/accuracy.py's parser: its help, and its refusal of an unknown option
+    assert main(["bench", "accuracy", "--help"]) == 0
+    help_text = capsys.readouterr().out
+    for opt in ("--quick", "--tiny", "--case", "--variant", "--warm-jobs", "rayleigh_taylor"):
+        assert opt in help_text, opt
+    assert main(["bench", "accuracy", "--tiny", "--bogus", "--out", str(tmp_path)]) == 2
+    assert "unrecognized arguments: --bogus" in capsys.readouterr().err
+    assert main(["bench", "accuracy", "--quick", "--tiny"]) == 2  # mutually exclusive
+    assert "not allowed with" in capsys.readouterr().err
