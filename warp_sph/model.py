@@ -150,6 +150,9 @@ class Model:
     cfl_delta: float = 0.25
     dt: Optional[float] = None  # fixed time step (disables the adaptive limits); None = adaptive
     dt_max: Optional[float] = None
+    # a fixed dt whose acoustic Courant number dt max(c0)/h exceeds CFL_ACOUSTIC_MAX is refused as CFL-unsafe at the
+    # start of a run (check_fixed_dt); dt_unsafe=True runs it anyway (the blow-up detector's own tests)
+    dt_unsafe: bool = False
     # blow-up detection
     rho_ratio_bounds: tuple = (0.8, 1.25)
     # multiphase (spec §1.2, §5; issue 4): further phases (ids 1, 2, ...), and the interface repulsion eps_chi of
@@ -286,6 +289,20 @@ class Model:
             c0 = ph.c0 if ph.c0 is not None else (C0_AIR_FACTOR * self.c0 if self.c0 is not None else None)
             out.append((ph.rho0, c0, ph.gamma, ph.mu))
         return out
+
+    def check_fixed_dt(self, h: float):
+        """ConfigError naming Model.dt when a fixed step is above the acoustic CFL limit of the scheme at smoothing
+        length h (spec §7: dt <= cfl h / c0, with the largest c0 of the phases), unless dt_unsafe is set."""
+        if self.dt is None or self.dt_unsafe:
+            return
+        c0 = max(c for _, c, _, _ in self.phase_constants() if c is not None)
+        courant, cmax = self.dt * c0 / h, CFL_ACOUSTIC_MAX[self.integrator]
+        if courant > cmax:
+            raise ConfigError(
+                f"Model.dt={self.dt:.4g} s is CFL-unsafe for integrator {self.integrator!r}: its acoustic Courant "
+                f"number dt c0/h = {courant:.3g} (c0 = {c0:.4g} m/s, h = {h:.4g} m) is above the maximum {cmax}, i.e. "
+                f"dt <= {cmax * h / c0:.3g} s; leave dt unset for the adaptive step (or set dt_unsafe=True to run it "
+                "anyway)")
 
     def smoothing_length(self, dim: int, dx: float) -> float:
         f = self.h_factor if self.h_factor is not None else (2.0 if dim == 2 else 1.5)

@@ -161,6 +161,7 @@ class Simulation:
         elif restart_model:
             raise ConfigError("restart_model changes the model stored in a restart snapshot; it needs restart=SNAP.h5 "
                               "(set a new run's model in its scene instead)")
+        pset.model.check_fixed_dt(pset.h)  # a fixed dt above the acoustic CFL limit: refused before any step
         self.pset = pset
         self.quiet = quiet
         self.out_dir = out_dir

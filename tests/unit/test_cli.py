@@ -239,11 +239,20 @@ def test_unwritable_out_dir(tmp_path, capsys):
 
 
 # ---------------------------------------------------------------------------------------------- blow-up
+def test_cfl_unsafe_fixed_dt_is_refused(tmp_path, capsys):
+    rc, out, err = run_cli(capsys, "run", "dam_break_2d", "--device", "cpu", "--resolution", RES, "--t-end", "0.1",
+                           "--set", "dt=0.01", "--out", str(tmp_path / "out"))
+    assert rc == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert "Model.dt=0.01 s is CFL-unsafe" in err and "dt_unsafe" in err, err
+    assert not (tmp_path / "out" / "snapshot_00000.h5").exists()
+
+
 def test_blow_up_exits_3_and_keeps_last_good(tmp_path, capsys):
     out_dir = tmp_path / "out"
-    # a fixed dt ~10x the acoustic limit bypasses the adaptive step: the column explodes in the first steps
+    # a fixed dt ~10x the acoustic limit bypasses the adaptive step (dt_unsafe: run it anyway): the column explodes
+    # in the first steps
     rc, out, err = run_cli(capsys, "run", "dam_break_2d", "--device", "cpu", "--resolution", RES, "--t-end", "0.1",
-                           "--set", "dt=0.01", "--out", str(out_dir))
+                           "--set", "dt=0.01", "--set", "dt_unsafe=true", "--out", str(out_dir))
     assert rc == 3, err
     assert "Traceback" not in err
     assert "blew up" in err

@@ -137,7 +137,7 @@ def test_blow_up_under_mpi_stops_with_a_message_and_keeps_the_last_snapshot(tmp_
     # a fixed dt far above the acoustic limit (2.5 h/c0 is caught at step 1 on one process, tests/stability)
     cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "warp_sph.cli", "run", "dam_break_2d", "--resolution", "20",
            "--t-end", "0.05", "--output-every", "0.05", "--out", str(tmp_path), "--device", "cpu", "--quiet",
-           "--set", "dt=0.004"]
+           "--set", "dt=0.004", "--set", "dt_unsafe=true"]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert r.returncode == 3, r.stdout + r.stderr
     assert "blew up" in r.stderr and "MPI ranks" in r.stderr, r.stderr
