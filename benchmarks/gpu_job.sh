@@ -4,7 +4,7 @@
 #   bash benchmarks/gpu_job.sh validate [cases...]     full validation cases (benchmarks/validate_all.py)
 #   bash benchmarks/gpu_job.sh pytest                  the whole test suite with --runslow on cuda
 #   bash benchmarks/gpu_job.sh tgv [n1] [n2] [t_end]   3D Taylor-Green Re 1600, LES on and off (issue 8)
-#   bash benchmarks/gpu_job.sh accuracy [args]         benchmarks/accuracy.py full ladders on cuda (issue 8)
+#   bash benchmarks/gpu_job.sh accuracy [args]         benchmarks/accuracy.py full ladders on cuda (issue 8; --case C adds to ${ACCDIR:-/tmp/acc})
 #   bash benchmarks/gpu_job.sh post [res]              post-processing vs 20 solver steps (issue 6)
 #   bash benchmarks/gpu_job.sh render                  1080p frame, >= 1M triangles + 1M particles (issue 7)
 #   bash benchmarks/gpu_job.sh davinci [res] [phases] [steps]   davinci_jet step time and projection (issue 5)
@@ -54,8 +54,11 @@ case "$what" in
     python3 benchmarks/tgv3d.py --device cuda --resolution ${1:-64} --resolution ${2:-128} --les both \
       --t-end ${3:-12} --out "$out" 2>&1 | grep -v "^Module" | tail -12 ;;
   accuracy)
-    # issue 8 acceptance 1: the full ladders on the GPU (charts and JSON under $out/accuracy)
-    python3 benchmarks/accuracy.py --device cuda --warm-jobs ${WARM_JOBS:-10} --out "$out/accuracy" "$@" 2>&1 | grep -v "^Module" | tail -40 ;;
+    # issue 8 acceptance 1: the full ladders on the GPU, in ${ACCDIR:-/tmp/acc} so that calls of some cases each
+    # (--case ...) on a warm machine add to one results file; charts and JSON copied to $out/accuracy
+    acc=${ACCDIR:-/tmp/acc}; mkdir -p "$acc"
+    python3 benchmarks/accuracy.py --device cuda --warm-jobs ${WARM_JOBS:-10} --out "$acc" "$@" 2>&1 | grep -v "^Module" | tail -40
+    mkdir -p "$out/accuracy"; cp "$acc"/accuracy_* "$out/accuracy/" ;;
   pytest)
     WARP_SPH_TEST_DEVICE=cuda python3 -m pytest tests -q -ra --runslow -p no:cacheprovider 2>&1 \
       | tee "$out/pytest_cuda.log" | tail -40 ;;
