@@ -407,7 +407,8 @@ def cmd_bench(args) -> int:
     spec = importlib.util.spec_from_file_location("warp_sph_bench_accuracy", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    ap = _ArgumentParser(prog=f"{PROG} bench {args.benchmark}", description=mod.__doc__.split("\n\n")[0].replace("\n", " "))
+    about = mod.__doc__.split("\n\n")[0].replace("\n", " ")  # the module docstring's first paragraph
+    ap = _ArgumentParser(prog=f"{PROG} bench {args.benchmark}", description=about)
     mod.add_arguments(ap)  # one definition of the options: the benchmark's own
     try:
         a = ap.parse_args(args.options)
