@@ -12,6 +12,26 @@ _SCENES = ["hydrostatic_2d", "taylor_green_2d", "dam_break_2d", "rotating_patch_
            "davinci_jet", "taylor_green_3d", "slug_impact_2d"]
 
 
+# scene parameters that are physical magnitudes wherever they appear (lengths, speeds, densities, gravity's magnitude,
+# dimensionless groups): given a number, it must be positive and finite (gravity points down in every scene)
+POSITIVE_PARAMS = frozenset({
+    "g", "H", "H_J", "L", "a", "U", "V0", "speed", "c0", "U_max", "Re", "mach", "rho0", "rho_heavy", "rho_light", "nu",
+    "omega", "radius", "width", "height", "length", "tank_length", "pool_length", "pool_width", "pool_depth",
+    "depth_ratio", "fall_height", "centre_height", "length_cells", "capacity_factor",
+})
+
+
+def _check_positive(name, params):
+    import math
+
+    for k in sorted(set(params) & POSITIVE_PARAMS):
+        v = params[k]
+        ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0
+        if not ok:
+            raise ConfigError(f"scene {name!r}: parameter {k}={v!r}: must be a positive finite number"
+                              + (" (g is the magnitude of gravity, pointing down)" if k == "g" else ""))
+
+
 def names():
     return list(_SCENES)
 
@@ -34,6 +54,7 @@ def load(name, resolution=None, model=None, **params):
         raise ConfigError(f"scene {name!r} has no parameter(s) {sorted(unknown)}; it accepts {sorted(accepted)}")
     if resolution is not None and (not isinstance(resolution, (int, float)) or resolution <= 0):
         raise ConfigError(f"resolution must be a positive number, got {resolution!r}")
+    _check_positive(name, params)
     return mod.build(resolution=resolution, model_overrides=dict(model or {}), **params)
 
 

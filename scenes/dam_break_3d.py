@@ -26,7 +26,7 @@ def build(resolution=None, model_overrides=None, column=(0.4, 0.6, 0.6), tank=(1
     scene = ws.Scene(dim=3, dx=dx, gravity=(0.0, 0.0, -g), model=model, name="dam_break_3d")
     scene.add_fluid_box((0.0, 0.0, 0.0), column, pressure="hydrostatic")
     scene.add_wall_box((0.0, 0.0, 0.0), tank, slip="free")
-    m = 0.25 * max(tank)
+    m = max(0.25 * max(tank), 6.0 * dx)  # room for the wall layers at coarse resolutions
     scene.set_domain((-m, -m, -m), (tank[0] + m, tank[1] + m, tank[2] + 2 * m))
     scene.info = {"column": list(column), "tank": list(tank), "g": g}
 

@@ -53,19 +53,25 @@ def build(resolution=None, model_overrides=None, H=1.0, g=9.81, air_depth=0.5, w
         # interface: top water particle of each lattice column (away from the side walls)
         cols = np.floor(x[:, 0] / dx).astype(int)
         inner = (x[:, 0] > 3 * dx) & (x[:, 0] < W - 3 * dx)
+        if not np.any(water & inner):  # a coarse tank (W < 7 dx): every column
+            inner = np.ones(len(x), bool)
         tops = [x[water & inner & (cols == c), 1].max() for c in np.unique(cols[water & inner])]
-        tops = np.array(tops)
+        tops = np.array(tops) if tops else np.full(1, np.nan)  # no water left: NaN metrics, not an exception
         state.setdefault("z0", float(tops.mean()))
         # pressure each side of the interface from a linear fit per phase, away from the interface band
         R = 2.0 * snap["h"]
         zi = float(tops.mean()) + 0.5 * dx
         bw = water & inner & (x[:, 1] < zi - R) & (x[:, 1] > R)
         ba = air & inner & (x[:, 1] > zi + R) & (x[:, 1] < top - R)
-        aw, bw_, _ = linear_fit(x[bw, 1], p[bw])
+        aw, bw_, _ = linear_fit(x[bw, 1], p[bw]) if np.count_nonzero(bw) > 3 else (np.nan, np.nan, 0)
         aa, ba_, _ = linear_fit(x[ba, 1], p[ba]) if np.count_nonzero(ba) > 3 else (np.nan, np.nan, 0)
+
+        def vmax(sel):
+            return float(np.linalg.norm(v[sel], axis=1).max() / ref_u) if np.any(sel) else float("nan")
+
         return {
-            "max_speed_water": float(np.linalg.norm(v[water], axis=1).max() / ref_u),
-            "max_speed_air": float(np.linalg.norm(v[air], axis=1).max() / ref_u),
+            "max_speed_water": vmax(water),
+            "max_speed_air": vmax(air),
             "interface_flatness_dx": float((tops.max() - tops.min()) / dx),
             "interface_drift_dx": float(abs(tops.mean() - state["z0"]) / dx),
             "interface_pressure_jump": float(abs((aw + bw_ * zi) - (aa + ba_ * zi)) / (rho_w * g * H)),
