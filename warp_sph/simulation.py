@@ -584,7 +584,10 @@ class Simulation:
             self._xdmf.add(path, snap)
         if self.scene is not None and self.scene.metrics is not None:
             m = {"time": self._time}
-            m.update(self.scene.metrics(snap))
+            if np.any(np.asarray(snap["kind"]) == 0):
+                m.update(self.scene.metrics(snap))
+            else:  # every fluid particle has left (open boundaries): the scene's metrics have nothing to measure
+                m["no_fluid_particles"] = True
             self.metrics_history.append(m)
         if callback is not None:
             self.last_snapshot = snap

@@ -39,3 +39,19 @@ def test_dam_break_3d_builds_at_a_coarse_resolution():
     # the tank's wall layers (a few dx) must fit the domain however coarse dx is
     ps = ws.scenes.load("dam_break_3d", resolution=2).build()
     assert ps.n_fluid > 0 and ps.n_wall > 0
+
+
+def test_run_goes_on_when_every_fluid_particle_has_left(device):
+    # a block of fluid moving at 2 m/s through an outlet: once it has all left, the outputs record that instead of
+    # calling the scene's metrics on an empty set (whose max() would raise)
+    s = ws.Scene(dim=2, dx=0.02, gravity=(0, 0, 0), model=ws.Model(c0=20.0, U_max=2.0))
+    s.add_fluid_box((0.0, 0.0), (0.2, 0.2), velocity=(2.0, 0.0))
+    s.add_outlet((0.3, -0.1), (0.3, 0.3), "+x")
+    s.set_domain((-0.2, -0.3), (0.6, 0.5))
+    s.metrics = lambda snap: {"front": float(snap["x"][snap["kind"] == 0, 0].max())}
+    sim = ws.Simulation(s, device=device, quiet=True)
+    sim.run(t_end=0.3, output_every=0.05)
+    assert sim.status == "ok" and sim.n_fluid == 0
+    hist = sim.metrics_history
+    assert hist[1]["front"] < 0.3  # fluid still upstream of the outlet plane at t = 0.05 s
+    assert hist[-1].get("no_fluid_particles") is True and "front" not in hist[-1]
