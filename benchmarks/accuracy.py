@@ -215,17 +215,16 @@ def main_args(a):
         init_warp()
         device = "cuda" if wp.is_cuda_available() else "cpu"
     mode = "tiny" if a.tiny else ("quick" if a.quick else "full")
-    warm_jobs = a.warm_jobs  # both parsers (this file's and the CLI's) define it
-    if warm_jobs < 0:
-        raise ws.ConfigError(f"--warm-jobs must be >= 0, got {warm_jobs}")
+    if a.warm_jobs < 0:  # add_arguments is the one parser of these options (the CLI's `bench accuracy` uses it too)
+        raise ws.ConfigError(f"--warm-jobs must be >= 0, got {a.warm_jobs}")
     cases, variants = _checked_names(mode, a.case, a.variant)
-    if getattr(a, "warm_only", False):
+    if a.warm_only:
         for case in cases:
             for v in variants:
                 warm_up(case, v, LADDERS[mode][case][0][0], device)
         return 0
-    if warm_jobs > 0:
-        warm_parallel(device, mode, cases, variants, warm_jobs)
+    if a.warm_jobs > 0:
+        warm_parallel(device, mode, cases, variants, a.warm_jobs)
     run(device, mode, a.out, a.case, a.variant)
     return 0
 

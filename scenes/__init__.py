@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import math
 
 from warp_sph.errors import ConfigError
 
@@ -22,8 +23,6 @@ POSITIVE_PARAMS = frozenset({
 
 
 def _check_positive(name, params):
-    import math
-
     for k in sorted(set(params) & POSITIVE_PARAMS):
         v = params[k]
         ok = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0

@@ -318,8 +318,8 @@ class Simulation:
         return dt
 
     def _stalled(self, target):
-        lim = self._dt_limits()
-        limits = ", ".join(f"{n} {v:.3g} s" for n, v in zip(self._LIMIT_NAMES, lim))
+        lim = self.dt_limits()
+        limits = ", ".join(f"{n} {v:.3g} s" for n, v in lim.items())
         path = None
         if self.out_dir is not None:  # the state did not change in the stalled steps: it is the last good one
             path = os.path.join(self.out_dir, "last_good.h5")
@@ -330,8 +330,7 @@ class Simulation:
         if path:
             msg += f"\nlast good state written to {path}"
         self.status, self.status_message = "blew_up", msg
-        raise SimulationBlowUp(msg, {"time step collapsed": {"limits": dict(zip(self._LIMIT_NAMES, lim.tolist()))}},
-                               path)
+        raise SimulationBlowUp(msg, {"time step collapsed": {"limits": lim}}, path)
 
     def advance(self, n_steps: int, t_target: float = 1e30):
         """Advance exactly n_steps steps (no output), e.g. for benchmarks."""
