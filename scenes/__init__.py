@@ -54,7 +54,15 @@ def load(name, resolution=None, model=None, **params):
     if resolution is not None and (not isinstance(resolution, (int, float)) or resolution <= 0):
         raise ConfigError(f"resolution must be a positive number, got {resolution!r}")
     _check_positive(name, params)
-    return mod.build(resolution=resolution, model_overrides=dict(model or {}), **params)
+    where = f"scene {name!r} at resolution {resolution if resolution is not None else mod.DEFAULT_RESOLUTION}"
+    try:
+        return mod.build(resolution=resolution, model_overrides=dict(model or {}), **params)
+    except MemoryError:
+        raise ConfigError(f"{where}: not enough memory on this machine to build its particles; "
+                          "use a smaller resolution") from None
+    except ConfigError as e:
+        msg = str(e)
+        raise ConfigError(msg if msg.startswith(f"scene {name!r}") else f"{where}: {msg}") from None
 
 
 def describe():

@@ -18,6 +18,7 @@ VISCOUS_OPERATORS = ("delta_sph", "morris")
 INTEGRATORS = {"rk4": 4, "rk2": 2, "euler": 1}
 # largest acoustic Courant numbers (dt c0 / h) we accept per scheme; above them the run is refused as CFL-unsafe
 CFL_ACOUSTIC_MAX = {"rk4": 2.0, "rk2": 0.5, "euler": 0.5}  # rk2: 1.0 blew up the hydrostatic tank once the nu^delta cap (Q5) stopped the delta limit from binding
+H_FACTOR_MIN = 1.0  # h >= dx: below it the Wendland C2 support (2h) holds too few neighbours (2D: < 12) for the sums
 
 
 MAX_PHASES = 4
@@ -188,6 +189,9 @@ class Model:
         positive("rho0")
         positive("c0", allow_none=True)
         positive("h_factor", allow_none=True)
+        if self.h_factor is not None and self.h_factor < H_FACTOR_MIN:
+            raise ConfigError(f"Model.h_factor={self.h_factor} gives a kernel support 2h = {2 * self.h_factor:g} dx: too few "
+                              f"neighbours for the SPH sums (minimum {H_FACTOR_MIN}; default 2.0 in 2D, 1.5 in 3D)")
         positive("U_max", allow_none=True)
         positive("les_length", allow_none=True)
         positive("delta_length_dx", allow_none=True)

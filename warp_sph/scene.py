@@ -140,7 +140,8 @@ class Scene:
         lo = _vec(lo, self.dim, "add_fluid_box lo")
         hi = _vec(hi, self.dim, "add_fluid_box hi")
         if np.any(hi[: self.dim] - lo[: self.dim] < self.dx):
-            raise ConfigError(f"add_fluid_box: empty box lo={lo[:self.dim]} hi={hi[:self.dim]} for dx={self.dx}")
+            raise ConfigError(f"add_fluid_box: empty box lo={lo[:self.dim]} hi={hi[:self.dim]} for dx={self.dx}: no particle "
+                              "fits (resolution too coarse for this box, or the scene's lengths leave it no room)")
         pts = lattice_box(lo, hi, self.dx, self.dim)
         if isinstance(pressure, str) and pressure == "hydrostatic":
             top = self._box_top(lo, hi)
@@ -457,7 +458,8 @@ class Scene:
         inside = np.all((allx[:, :dim] >= dlo[:dim] - 1e-9) & (allx[:, :dim] <= dhi[:dim] + 1e-9), axis=1)
         if not np.all(inside):
             k = int(np.argmin(inside))
-            raise ConfigError(f"particle at {allx[k, :dim]} lies outside the domain [{dlo[:dim]}, {dhi[:dim]}]")
+            raise ConfigError(f"scene {self.name!r}: particle at {allx[k, :dim]} lies outside the domain "
+                              f"[{dlo[:dim]}, {dhi[:dim]}] (the scene's lengths put fluid or walls outside its domain)")
         nf = len(fluid_x)
         # initial density from the initial pressure (spec §5.1), mass = rho dx^n
         consts = np.array(model.phase_constants(), dtype=np.float64)  # (rho0, c0, gamma, mu) per phase

@@ -118,6 +118,13 @@ def _changed_model(model, changes):
     return dataclasses.replace(model, **changes)
 
 
+def _no_memory_message(device, pset, capacity, why):
+    n = pset.n_fluid + pset.n_wall
+    return (f"device {device.alias}: not enough memory for {n:,} particles"
+            + (f" (capacity {capacity:,})" if capacity else "")
+            + f" ({why}); use a smaller resolution" + (" or capacity" if capacity else ""))
+
+
 class Simulation:
     """Runs a scene on a device.
 
@@ -173,10 +180,17 @@ class Simulation:
             raise ConfigError(f"performance must be a warp_sph.Performance, got {type(performance).__name__}")
         self.performance = performance.resolved(self.device, self.check_every)
         self._last_reorder = None
-        with wp.ScopedDevice(self.device):
-            self.solver = Solver(pset, self.device, surface_scatter=self.performance.surface_scatter,
-                                 grid_cell_factor=self.performance.grid_cell_factor,
-                                 block_dim=self.performance.block_dim, capacity=capacity)
+        try:
+            with wp.ScopedDevice(self.device):
+                self.solver = Solver(pset, self.device, surface_scatter=self.performance.surface_scatter,
+                                     grid_cell_factor=self.performance.grid_cell_factor,
+                                     block_dim=self.performance.block_dim, capacity=capacity)
+        except MemoryError:
+            raise ConfigError(_no_memory_message(self.device, pset, capacity, "host memory")) from None
+        except RuntimeError as e:
+            if "Failed to allocate" not in str(e):
+                raise
+            raise ConfigError(_no_memory_message(self.device, pset, capacity, str(e))) from None
         self.solver.use_graph = self.performance.cuda_graph
         sc = self.solver.scratch
         sc.time.assign(np.array([t0], np.float64))

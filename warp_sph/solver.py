@@ -154,6 +154,9 @@ class Solver:
             capacity = pset.capacity
         if capacity is None and self.open:
             capacity = int(1.5 * pset.n) + 1024
+        if capacity is not None and not (isinstance(capacity, (int, np.integer)) and 0 < capacity < 2**31):
+            raise ConfigError(f"capacity must be a whole number of particle slots between 1 and 2**31 - 1 (int32 "
+                              f"particle ids), got {capacity!r}")
         if capacity is not None and capacity < pset.n:
             raise ConfigError(f"capacity {capacity} is below the {pset.n} particles of the scene")
         self.state = ParticleState(pset, device, capacity)

@@ -55,3 +55,36 @@ def test_run_goes_on_when_every_fluid_particle_has_left(device):
     hist = sim.metrics_history
     assert hist[1]["front"] < 0.3  # fluid still upstream of the outlet plane at t = 0.05 s
     assert hist[-1].get("no_fluid_particles") is True and "front" not in hist[-1]
+
+
+def test_too_coarse_or_inconsistent_geometry_names_scene_and_resolution():
+    with pytest.raises(ws.ConfigError, match=r"scene 'dam_break_2d' at resolution 1: .*no particle fits"):
+        ws.scenes.load("dam_break_2d", resolution=1)
+    # a tank shorter than the water column: the fluid lies outside the scene's domain
+    with pytest.raises(ws.ConfigError, match=r"scene 'dam_break_2d': particle .* outside the domain .*scene's lengths"):
+        ws.scenes.load("dam_break_2d", resolution=40, tank_length=0.01).build()
+
+
+def test_a_resolution_beyond_host_memory_is_a_config_error():
+    # 1e5 per column in 2D: ~5e9 particles; numpy's MemoryError becomes a message naming scene and resolution
+    with pytest.raises(ws.ConfigError, match=r"scene 'hydrostatic_2d' at resolution 100000: not enough memory"):
+        ws.scenes.load("hydrostatic_2d", resolution=100000)
+
+
+@pytest.mark.parametrize("h_factor", [0.2, 0.99])
+def test_kernel_support_below_two_spacings_is_refused(h_factor):
+    with pytest.raises(ws.ConfigError, match=r"Model.h_factor=.*too few neighbours.*minimum 1.0"):
+        ws.Model(h_factor=h_factor)
+    assert ws.Model(h_factor=1.0).h_factor == 1.0
+
+
+@pytest.mark.parametrize("capacity", [10**12, 3.5, 0])
+def test_capacity_outside_int32_slots_is_refused(capacity):
+    with pytest.raises(ws.ConfigError, match=r"capacity must be a whole number of particle slots"):
+        ws.Simulation(ws.scenes.load("hydrostatic_2d", resolution=6), device="cpu", quiet=True, capacity=capacity)
+
+
+def test_device_arrays_beyond_memory_are_a_config_error():
+    # 2**31 - 2 slots of every per-particle array: tens of GB, refused by the allocator -> one message, no traceback
+    with pytest.raises(ws.ConfigError, match=r"device cpu: not enough memory for .* particles \(capacity"):
+        ws.Simulation(ws.scenes.load("hydrostatic_2d", resolution=6), device="cpu", quiet=True, capacity=2**31 - 2)
