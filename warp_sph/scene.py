@@ -150,6 +150,7 @@ class Scene:
             pressure = lambda X, top=top, g=g, rho=rho: rho * ((X - top) @ g)  # noqa: E731
         elif isinstance(pressure, str):
             raise ConfigError(f"add_fluid_box pressure must be None, a number, 'hydrostatic' or a function, got {pressure!r}")
+        self._check_constant_velocity(velocity, "add_fluid_box velocity")
         self._fluid.append((pts, velocity, pressure, phase))
         self._fluid_boxes.append((lo, hi))
         return len(pts)
@@ -166,6 +167,10 @@ class Scene:
             for c in np.unique(ph):
                 self._phase(int(c))
             phase = ph.astype(np.int32)
+        if velocity is not None and not callable(velocity) and np.size(velocity) not in (self.dim, 3):
+            velocity = np.asarray(velocity, dtype=np.float64)  # per particle: checked at build (shape (N, dim))
+        else:
+            self._check_constant_velocity(velocity, "add_fluid_particles velocity")
         self._fluid.append((pts, velocity, pressure, phase))
         return len(pts)
 
@@ -500,6 +505,17 @@ class Scene:
             obid=obid.astype(np.int32),
             capacity=capacity,
         )
+
+    def _check_constant_velocity(self, v, name):
+        """A constant velocity: dim finite numbers (a 3-vector in 2D must have a zero z component)."""
+        if v is None or callable(v):
+            return
+        try:
+            a = np.asarray(v, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{name} must be None, a vector of {self.dim} numbers or a function f(X), got {v!r}") from None
+        if a.size not in (self.dim, 3) or (self.dim == 2 and a.size == 3 and a[2] != 0.0) or not np.all(np.isfinite(a)):
+            raise ConfigError(f"{name} must be None, a vector of {self.dim} finite numbers or a function f(X), got {v!r}")
 
     def _eval_field(self, f, pts, ncomp, name):
         n = len(pts)

@@ -88,3 +88,11 @@ def test_device_arrays_beyond_memory_are_a_config_error():
     # 2**31 - 2 slots of every per-particle array: tens of GB, refused by the allocator -> one message, no traceback
     with pytest.raises(ws.ConfigError, match=r"device cpu: not enough memory for .* particles \(capacity"):
         ws.Simulation(ws.scenes.load("hydrostatic_2d", resolution=6), device="cpu", quiet=True, capacity=2**31 - 2)
+
+
+@pytest.mark.parametrize("velocity", [(1, 2, 3, 4), (1, 2, 3), (1.0, float("inf")), "fast"])
+def test_a_constant_velocity_of_the_wrong_size_is_refused_when_added(velocity):
+    sc = ws.Scene(dim=2, dx=0.1)
+    with pytest.raises(ws.ConfigError, match=r"add_fluid_box velocity must be None, a vector of 2"):
+        sc.add_fluid_box((0, 0), (1, 1), velocity=velocity)
+    sc.add_fluid_box((0, 0), (1, 1), velocity=(1.0, 0.0, 0.0))  # a 3-vector with zero z is a 2D vector
