@@ -54,9 +54,11 @@ def distance_to_set(x, y, chunk=2048):
 
 
 def linear_fit(x, y):
-    """Least-squares y = a + b x; returns (a, b, R^2)."""
+    """Least-squares y = a + b x; returns (a, b, R^2) (NaN for fewer than two distinct x, e.g. a coarse scene)."""
     x = np.asarray(x, np.float64)
     y = np.asarray(y, np.float64)
+    if len(x) < 2 or np.ptp(x) == 0.0:
+        return float("nan"), float("nan"), float("nan")
     A = np.stack([np.ones_like(x), x], 1)
     coef, *_ = np.linalg.lstsq(A, y, rcond=None)
     res = y - A @ coef

@@ -453,8 +453,9 @@ class Scene:
                 period[a] = dhi[a] - dlo[a]
                 if period[a] < 2.0 * R:
                     raise ConfigError(
-                        f"periodic length along {'xyz'[a]} ({period[a]:.4g} m) must be at least two support radii "
-                        f"(2R = {2*R:.4g} m)"
+                        f"scene {self.name!r}: periodic length along {'xyz'[a]} ({period[a]:.4g} m) must be at least "
+                        f"two support radii (2R = {2*R:.4g} m): {math.ceil(2 * R / self.dx - 1e-9)} particle spacings "
+                        f"or more across it (a finer resolution), {period[a] / self.dx:.4g} now"
                     )
         # wrap particles into the periodic box and check all are in the domain
         for a in range(dim):

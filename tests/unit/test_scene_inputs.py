@@ -96,3 +96,16 @@ def test_a_constant_velocity_of_the_wrong_size_is_refused_when_added(velocity):
     with pytest.raises(ws.ConfigError, match=r"add_fluid_box velocity must be None, a vector of 2"):
         sc.add_fluid_box((0, 0), (1, 1), velocity=velocity)
     sc.add_fluid_box((0, 0), (1, 1), velocity=(1.0, 0.0, 0.0))  # a 3-vector with zero z is a 2D vector
+
+
+def test_a_periodic_box_shorter_than_two_supports_says_how_many_spacings_it_needs():
+    with pytest.raises(ws.ConfigError, match=r"scene 'taylor_green_2d': periodic length along x .* 8 particle spacings "
+                                             r"or more across it \(a finer resolution\), 5 now"):
+        ws.scenes.load("taylor_green_2d", resolution=5).build()
+
+
+def test_linear_fit_of_too_few_points_is_nan():
+    assert all(math.isnan(v) for v in ws.analysis.linear_fit([], []))
+    assert all(math.isnan(v) for v in ws.analysis.linear_fit([1.0, 1.0], [2.0, 3.0]))
+    a, b, r2 = ws.analysis.linear_fit([0.0, 1.0, 2.0], [1.0, 3.0, 5.0])
+    assert (a, b) == pytest.approx((1.0, 2.0)) and r2 == pytest.approx(1.0)
