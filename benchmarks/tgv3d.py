@@ -115,14 +115,21 @@ def chart(results, ref, base, device_name):
     """-dE_k/dt against t per run (and the reference curve, or its peak) as PNG + SVG."""
     from warp_sph.render.chart import line_chart
 
-    series = [{"label": f"{r['resolution']}^3 LES {r['les']}",
-               "points": [(t, e, "") for t, e in zip(r["t"], r["eps"])]} for r in results]
+    cards = sorted({r.get("device_name", device_name) for r in results})
+    mixed = len(cards) > 1  # runs from several cards: each line names its card, the title lists them
+
+    def label(r):
+        card = r.get("device_name", device_name).replace("NVIDIA ", "")
+        return f"{r['resolution']}^3 LES {r['les']}" + (f" ({card})" if mixed else "")
+
+    series = [{"label": label(r), "points": [(t, e, "") for t, e in zip(r["t"], r["eps"])]} for r in results]
     if ref is not None:
         step = max(1, len(ref["t"]) // 200)
         series.append({"label": "spectral DNS 512^3", "points": [(t, e, "") for t, e in
                                                                  zip(ref["t"][::step], ref["eps"][::step])]})
     series.append({"label": "reference peak", "points": [(T_EPS_MAX_REF, EPS_MAX_REF, "8.97, 0.01286")]})
-    line_chart(series, f"Taylor-Green 3D, Re 1600: -dE/dt ({device_name})", "t V0/L", "-dE_k/dt",
+    title_cards = ", ".join(c.replace("NVIDIA ", "") for c in cards) if mixed else device_name
+    line_chart(series, f"Taylor-Green 3D, Re 1600: -dE/dt ({title_cards})", "t V0/L", "-dE_k/dt",
                base + ".png", base + ".svg")
 
 
@@ -155,10 +162,10 @@ def main(argv=None):
     path = base + ".json"
     runs = [(n, les) for n in (a.resolution or [64]) for les in (("on", "off") if a.les == "both" else (a.les,))]
     results = []
-    if os.path.exists(path):  # earlier runs (other resolutions / LES settings) on the same card are kept
+    if os.path.exists(path):  # earlier runs (other resolutions / LES settings) are kept, each with its card
         old = json.load(open(path))
-        if old.get("device_name") == dev.name:
-            results = [r for r in old.get("results", []) if (r["resolution"], r["les"]) not in runs]
+        results = [dict(r, device_name=r.get("device_name", old.get("device_name")))
+                   for r in old.get("results", []) if (r["resolution"], r["les"]) not in runs]
 
     def save(extra=()):
         atomic_write_json(path, _clean({"device": dev.alias, "device_name": dev.name, "date": time.strftime("%Y-%m-%d"),
@@ -167,7 +174,9 @@ def main(argv=None):
                                         "results": results + list(extra)}))
 
     for n, les in runs:
-        r = run_one(n, les, a.device, a.t_end, a.output_every, on_partial=lambda part: save([part]))
+        r = run_one(n, les, a.device, a.t_end, a.output_every,
+                    on_partial=lambda part: save([dict(part, device_name=dev.name)]))
+        r["device_name"] = dev.name
         if ref is not None:
             r.update(misfits(r, ref))
         results.append(r)
