@@ -51,18 +51,18 @@ def main(argv=None):
         except ws.SimulationBlowUp as e:
             blew = str(e).splitlines()[0]
             break
-        lim = np.array(list(sim.dt_limits().values()))
+        limits = sim.dt_limits()  # {name: limit [s]}
         snap = sim.snapshot()
         nd = np.asarray(snap["norm_D"])[np.asarray(snap["kind"]) == 0]
         nd_max = float(nd.max()) if nd.size else 0.0
         nu_max = min(prm.nu_delta_coef * nd_max, prm.nu_delta_max)
         dt_mean = (sim.time - t_prev) / max(sim.step_count - s_prev, 1)
         row = {"step": sim.step_count, "t": sim.time, "dt_mean": dt_mean,
-               "limits": dict(zip(LIMITS, lim.tolist())), "binds": LIMITS[int(np.argmin(lim))],
+               "limits": limits, "binds": min(limits, key=limits.get),
                "max_norm_D": nd_max, "max_nu_delta": nu_max, "n_fluid": int(sim.n_fluid)}
         rows.append(row)
         print(f"{row['step']:6d} {row['t']:8.4f} {dt_mean:9.3e} {row['binds']:>9} "
-              + " ".join(f"{v:9.3e}" for v in lim) + f" {nd_max:8.2f} {nu_max:9.3e} {row['n_fluid']:7d}", flush=True)
+              + " ".join(f"{v:9.3e}" for v in limits.values()) + f" {nd_max:8.2f} {nu_max:9.3e} {row['n_fluid']:7d}", flush=True)
     wall = time.perf_counter() - wall0
     out = {"overrides": over, "resolution": a.resolution, "particles": int(sim.pset.n), "t_reached": sim.time,
            "steps": sim.step_count, "wall_s": wall, "blow_up": blew, "rows": rows}
