@@ -167,9 +167,7 @@ class Scene:
             for c in np.unique(ph):
                 self._phase(int(c))
             phase = ph.astype(np.int32)
-        if velocity is not None and not callable(velocity) and np.size(velocity) not in (self.dim, 3):
-            velocity = np.asarray(velocity, dtype=np.float64)  # per particle: checked at build (shape (N, dim))
-        else:
+        if np.ndim(velocity) <= 1:  # a constant (per-particle (N, dim) arrays are checked at build)
             self._check_constant_velocity(velocity, "add_fluid_particles velocity")
         self._fluid.append((pts, velocity, pressure, phase))
         return len(pts)

@@ -119,8 +119,7 @@ def _changed_model(model, changes):
 
 
 def _no_memory_message(device, pset, capacity, why):
-    n = pset.n_fluid + pset.n_wall
-    return (f"device {device.alias}: not enough memory for {n:,} particles"
+    return (f"device {device.alias}: not enough memory for {pset.n:,} particles"
             + (f" (capacity {capacity:,})" if capacity else "")
             + f" ({why}); use a smaller resolution" + (" or capacity" if capacity else ""))
 
