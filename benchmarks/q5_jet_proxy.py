@@ -17,9 +17,6 @@ import warp_sph as ws
 from warp_sph.model import model_settings
 from warp_sph.solver import make_params
 
-LIMITS = ("acoustic", "force", "viscous", "delta")
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--device", default="cpu")
@@ -41,7 +38,7 @@ def main(argv=None):
     wall0 = time.perf_counter()
     print(f"# {sim.pset.n} particles, overrides {over}, nu_delta_coef {prm.nu_delta_coef:.4g} m^2, "
           f"nu_delta_max {prm.nu_delta_max:.4g} m^2/s, h {prm.h:.4g} m, c0 {prm.c0:.4g} m/s", flush=True)
-    print(f"{'step':>6} {'t':>8} {'dt':>9} {'binds':>9} " + " ".join(f"{n:>9}" for n in LIMITS)
+    print(f"{'step':>6} {'t':>8} {'dt':>9} {'binds':>9} " + " ".join(f"{n[:9]:>9}" for n in sim.dt_limits())
           + f" {'max|D|':>8} {'max nu_d':>9} {'nfluid':>7}", flush=True)
     blew = None
     while sim.time < a.t_end and sim.step_count < a.max_steps:
