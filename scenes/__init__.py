@@ -2,11 +2,13 @@
 attributes DESCRIPTION, DEFAULT_RESOLUTION, T_END (default end time), OUTPUT_EVERY, and PARAMS (its parameters)."""
 from __future__ import annotations
 
+import difflib
 import importlib
 import inspect
 import math
 
 from warp_sph.errors import ConfigError
+from warp_sph.model import Model
 
 _SCENES = ["hydrostatic_2d", "taylor_green_2d", "dam_break_2d", "rotating_patch_2d", "poiseuille_2d", "dam_break_3d",
            "two_layer_hydrostatic_2d", "rayleigh_taylor_2d", "bubble_rise_2d", "dam_break_3d_two_phase", "channel_2d",
@@ -51,8 +53,17 @@ def load(name, resolution=None, model=None, **params):
     unknown = set(params) - accepted
     if unknown:
         raise ConfigError(f"scene {name!r} has no parameter(s) {sorted(unknown)}; it accepts {sorted(accepted)}")
-    if resolution is not None and (not isinstance(resolution, (int, float)) or resolution <= 0):
+    if resolution is not None and (isinstance(resolution, bool) or not isinstance(resolution, (int, float))
+                                   or not math.isfinite(resolution) or resolution <= 0):
         raise ConfigError(f"resolution must be a positive number, got {resolution!r}")
+    if model is not None and not isinstance(model, dict):
+        raise ConfigError(f"scene {name!r}: model must be a dict of warp_sph.Model fields, got {type(model).__name__}")
+    bad = sorted(set(model or {}) - set(Model.field_names()))
+    if bad:
+        hints = [difflib.get_close_matches(k, Model.field_names(), n=1) for k in bad]
+        hint = "".join(f" ({k!r}: did you mean {h[0]!r}?)" for k, h in zip(bad, hints) if h)
+        raise ConfigError(f"scene {name!r}: model has unknown key(s) {bad}{hint}; "
+                          f"warp_sph.Model fields: {', '.join(Model.field_names())}")
     _check_positive(name, params)
     where = f"scene {name!r} at resolution {resolution if resolution is not None else mod.DEFAULT_RESOLUTION}"
     try:

@@ -18,6 +18,18 @@ def test_physical_magnitudes_must_be_positive(scene, param, value):
         ws.scenes.load(scene, resolution=4, **{param: value})
 
 
+@pytest.mark.parametrize("kwargs,match", [
+    ({"resolution": float("nan")}, r"resolution must be a positive number, got nan"),
+    ({"resolution": True}, r"resolution must be a positive number, got True"),
+    ({"resolution": 6, "model": {"cfl_acustic": 0.5}}, r"unknown key\(s\) \['cfl_acustic'\].*did you mean 'cfl_acoustic'"),
+    ({"resolution": 6, "model": [("c0", 20.0)]}, r"model must be a dict"),
+])
+def test_load_rejects_bad_resolution_and_model_keys(kwargs, match):
+    # the Python API's counterpart of the CLI's --set check: a ConfigError naming the key, not Model's TypeError
+    with pytest.raises(ws.ConfigError, match=match):
+        ws.scenes.load("dam_break_2d", **kwargs)
+
+
 def test_parameters_that_may_be_zero_are_accepted():
     s = ws.scenes.load("two_layer_hydrostatic_2d", resolution=6, lid_pressure=0.0)  # gauge pressure: zero is valid
     assert s.build().n_fluid > 0
