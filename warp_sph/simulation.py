@@ -48,6 +48,16 @@ def _positive_int(name, value):
     return int(value)
 
 
+def _writable_dir(name, path):
+    """Create folder `path` if needed; a ConfigError naming `name` where it cannot be made or written to."""
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"{name} {os.fspath(path)!r} cannot be created: {e.strerror or e}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ConfigError(f"{name} {os.fspath(path)!r} is not writable")
+
+
 def resolve_device(name: str):
     """Validate a device name ("cpu", "cuda", "cuda:N") and return the Warp device."""
     if not isinstance(name, str) or not re.fullmatch(r"cpu|cuda(:\d+)?", name):
@@ -212,7 +222,7 @@ class Simulation:
         self.last_snapshot = None  # the snapshot dict of the latest output (for output callbacks, e.g. USD)
         self._xdmf = None
         if out_dir is not None:
-            os.makedirs(out_dir, exist_ok=True)
+            _writable_dir("out_dir", out_dir)
             self._xdmf = XdmfWriter(out_dir)  # snapshots.xdmf beside the HDF5 files (ParaView)
 
     # ------------------------------------------------------------------ properties
@@ -347,6 +357,8 @@ class Simulation:
 
     def advance(self, n_steps: int, t_target: float = 1e30):
         """Advance exactly n_steps steps (no output), e.g. for benchmarks."""
+        if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 0:
+            raise ConfigError(f"n_steps must be a whole number of steps >= 0, got {n_steps!r}")
         with wp.ScopedDevice(self.device):
             self.solver.set_target(t_target)
             self._target_on_device = t_target
@@ -576,6 +588,7 @@ class Simulation:
         return snap
 
     def save(self, path):
+        _writable_dir("save: the folder of path", os.path.dirname(os.path.abspath(os.fspath(path))))
         snap = self.snapshot()
         snap["output_index"] = self._snapshot_base + len(self.snapshot_files) - 1  # a restart continues after it
         write_snapshot(path, snap, json.dumps(self.model.to_dict()))

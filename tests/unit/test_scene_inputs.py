@@ -121,3 +121,16 @@ def test_linear_fit_of_too_few_points_is_nan():
     assert all(math.isnan(v) for v in ws.analysis.linear_fit([1.0, 1.0], [2.0, 3.0]))
     a, b, r2 = ws.analysis.linear_fit([0.0, 1.0, 2.0], [1.0, 3.0, 5.0])
     assert (a, b) == pytest.approx((1.0, 2.0)) and r2 == pytest.approx(1.0)
+
+
+def test_simulation_rejects_unusable_out_dir_save_path_and_step_count(tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    scene = ws.scenes.load("dam_break_2d", resolution=6)
+    with pytest.raises(ws.ConfigError, match=r"out_dir .*a_file/run' cannot be created"):
+        ws.Simulation(scene, device="cpu", quiet=True, out_dir=str(blocker / "run"))
+    sim = ws.Simulation(scene, device="cpu", quiet=True)
+    with pytest.raises(ws.ConfigError, match=r"save: the folder of path .*a_file' cannot be created"):
+        sim.save(str(blocker / "snap.h5"))
+    with pytest.raises(ws.ConfigError, match=r"n_steps must be a whole number of steps >= 0, got -3"):
+        sim.advance(-3)
