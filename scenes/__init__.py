@@ -2,7 +2,6 @@
 attributes DESCRIPTION, DEFAULT_RESOLUTION, T_END (default end time), OUTPUT_EVERY, and PARAMS (its parameters)."""
 from __future__ import annotations
 
-import difflib
 import importlib
 import inspect
 import math
@@ -56,14 +55,8 @@ def load(name, resolution=None, model=None, **params):
     if resolution is not None and (isinstance(resolution, bool) or not isinstance(resolution, (int, float))
                                    or not math.isfinite(resolution) or resolution <= 0):
         raise ConfigError(f"resolution must be a positive number, got {resolution!r}")
-    if model is not None and not isinstance(model, dict):
-        raise ConfigError(f"scene {name!r}: model must be a dict of warp_sph.Model fields, got {type(model).__name__}")
-    bad = sorted(set(model or {}) - set(Model.field_names()))
-    if bad:
-        hints = [difflib.get_close_matches(k, Model.field_names(), n=1) for k in bad]
-        hint = "".join(f" ({k!r}: did you mean {h[0]!r}?)" for k, h in zip(bad, hints) if h)
-        raise ConfigError(f"scene {name!r}: model has unknown key(s) {bad}{hint}; "
-                          f"warp_sph.Model fields: {', '.join(Model.field_names())}")
+    if model is not None:
+        Model.check_changes(model, f"scene {name!r}: model")
     _check_positive(name, params)
     where = f"scene {name!r} at resolution {resolution if resolution is not None else mod.DEFAULT_RESOLUTION}"
     try:

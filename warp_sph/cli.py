@@ -183,10 +183,9 @@ def cmd_run(args) -> int:
         given = ", ".join(f"{k}={v!r}" for k, v in params.items())
         raise ws.ConfigError(f"scene {name!r} could not be built with --set {given}: {type(e).__name__}: {e}") from None
     out_dir = args.out if args.out is not None else os.path.join("runs", name)
-    try:
-        os.makedirs(out_dir, exist_ok=True)
-    except OSError as e:
-        raise ws.ConfigError(f"--out {out_dir}: cannot create the output directory ({e.strerror or e})") from None
+    from warp_sph.io.atomic import ensure_dir
+
+    ensure_dir(out_dir, "--out")
     capacity = None
     if args.capacity is not None:
         capacity = _positive("--capacity", args.capacity)

@@ -6,6 +6,7 @@ is a parameter (open questions Q1, Q2, Q5, Q7, Q10 of the spec).
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 from dataclasses import dataclass, field
 from typing import Optional
@@ -257,14 +258,26 @@ class Model:
     # ------------------------------------------------------------------ helpers
     def replace(self, **changes) -> "Model":
         """A copy with some fields changed (validated)."""
-        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
-        if unknown:
-            raise ConfigError(f"unknown Model parameter(s): {sorted(unknown)}")
+        Model.check_changes(changes, "Model.replace")
         return dataclasses.replace(self, **changes)
 
     @staticmethod
     def field_names():
         return [f.name for f in dataclasses.fields(Model)]
+
+    @staticmethod
+    def check_changes(changes, what):
+        """ConfigError naming `what` unless `changes` is a dict whose keys are all Model fields (with the nearest
+        field's name for a misspelt one)."""
+        if not isinstance(changes, dict):
+            raise ConfigError(f"{what} must be a dict of warp_sph.Model fields, got {type(changes).__name__}")
+        names = Model.field_names()
+        bad = sorted(set(changes) - set(names))
+        if bad:
+            near = {k: difflib.get_close_matches(k, names, n=1) for k in bad}
+            hint = "".join(f" ({k!r}: did you mean {m[0]!r}?)" for k, m in near.items() if m)
+            raise ConfigError(f"{what}: unknown key(s) {bad}{hint} (unknown Model field(s); the fields are: "
+                              f"{', '.join(names)})")
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)

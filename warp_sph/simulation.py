@@ -17,6 +17,7 @@ from warp_sph.kernels.shifting import FS_NAMES
 from warp_sph.state import ERR_RHO_RESET
 
 from .errors import CapacityError, ConfigError, SimulationBlowUp
+from .io.atomic import ensure_dir
 from .io.hdf5 import atomic_write_json, read_snapshot, write_snapshot
 from .model import Model
 from .open_boundary import OpenBoundary
@@ -46,16 +47,6 @@ def _positive_int(name, value):
     if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
         raise ConfigError(f"{name} must be a positive integer, got {value!r}")
     return int(value)
-
-
-def _writable_dir(name, path):
-    """Create folder `path` if needed; a ConfigError naming `name` where it cannot be made or written to."""
-    try:
-        os.makedirs(path, exist_ok=True)
-    except OSError as e:
-        raise ConfigError(f"{name} {os.fspath(path)!r} cannot be created: {e.strerror or e}") from None
-    if not os.access(path, os.W_OK | os.X_OK):
-        raise ConfigError(f"{name} {os.fspath(path)!r} is not writable")
 
 
 def resolve_device(name: str):
@@ -119,12 +110,7 @@ def _full3(a):
 
 def _changed_model(model, changes):
     """The snapshot's Model with some fields changed (validated like any Model)."""
-    if not isinstance(changes, dict):
-        raise ConfigError(f"restart_model must be a dict of Model fields, got {type(changes).__name__}")
-    fields = {f.name for f in dataclasses.fields(model)}
-    bad = sorted(set(changes) - fields)
-    if bad:
-        raise ConfigError(f"restart_model: unknown Model field(s) {', '.join(bad)}")
+    Model.check_changes(changes, "restart_model")
     return dataclasses.replace(model, **changes)
 
 
@@ -222,7 +208,7 @@ class Simulation:
         self.last_snapshot = None  # the snapshot dict of the latest output (for output callbacks, e.g. USD)
         self._xdmf = None
         if out_dir is not None:
-            _writable_dir("out_dir", out_dir)
+            ensure_dir(out_dir, "out_dir")
             self._xdmf = XdmfWriter(out_dir)  # snapshots.xdmf beside the HDF5 files (ParaView)
 
     # ------------------------------------------------------------------ properties
@@ -588,7 +574,7 @@ class Simulation:
         return snap
 
     def save(self, path):
-        _writable_dir("save: the folder of path", os.path.dirname(os.path.abspath(os.fspath(path))))
+        ensure_dir(os.path.dirname(os.path.abspath(os.fspath(path))), "save: the folder of path")
         snap = self.snapshot()
         snap["output_index"] = self._snapshot_base + len(self.snapshot_files) - 1  # a restart continues after it
         write_snapshot(path, snap, json.dumps(self.model.to_dict()))

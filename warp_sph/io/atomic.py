@@ -6,6 +6,19 @@ import contextlib
 import os
 import uuid
 
+from warp_sph.errors import ConfigError
+
+
+def ensure_dir(path, what):
+    """Create folder `path` if needed; a ConfigError naming `what` (the user's parameter) where it cannot be created
+    or written to."""
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as e:
+        raise ConfigError(f"{what} {os.fspath(path)!r} cannot be created: {e.strerror or e}") from None
+    if not os.access(path, os.W_OK | os.X_OK):
+        raise ConfigError(f"{what} {os.fspath(path)!r} is not writable")
+
 
 def atomic_path(path):
     """A fresh temporary name next to `path` (same file system, so os.replace is atomic).  The file itself is created
