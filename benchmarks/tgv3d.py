@@ -22,6 +22,7 @@ import sys
 import time
 
 import numpy as np
+import warp as wp
 
 import warp_sph as ws
 from warp_sph.io.hdf5 import atomic_write_json
@@ -61,20 +62,47 @@ def read_reference(path):
     return {"t": a[:, 0], "E_k": a[:, 1], "eps": a[:, 2]}
 
 
+def order_free_snapshot(sim):
+    """The fields the scene's metrics read (kind, mass, v, rho, vorticity, time), straight from the device in the
+    solver's particle order: E_k and the enstrophy are sums, so the id reorder of Simulation.snapshot (~16 arrays of
+    N, seconds per output at 128^3 on the host) is not needed.  Same refresh and vorticity pass as the snapshot."""
+    from warp_sph.render.diagnostics import particle_diagnostics
+
+    s, st = sim.solver, sim.solver.state
+    n = st.n
+    with wp.ScopedDevice(sim.device):
+        s.refresh()
+        omega = particle_diagnostics(s)["omega"]
+    rho0 = np.array([c[0] for c in sim.model.phase_constants()])
+    return {"time": sim.time, "kind": st.kind.numpy()[:n], "mass": st.mass.numpy()[:n], "v": st.v.numpy()[:n],
+            "rho": rho0[st.phase.numpy()[:n]] + st.rhop.numpy()[:n].astype(np.float64), "vorticity": omega.numpy()[:n]}
+
+
 def run_one(n, les, device, t_end, output_every, on_partial=None, partial_every=10):
-    """Run N^3 with LES on/off to t_end; on_partial(result so far) every `partial_every` outputs (a run cut short by
-    a time limit keeps its history)."""
+    """Run N^3 with LES on/off to t_end with the scene's metrics every output_every (from order_free_snapshot);
+    on_partial(result so far) every `partial_every` outputs (a run cut short by a time limit keeps its history).
+    run_wall_seconds counts the stepping only; wall_seconds includes the outputs."""
     scene = ws.scenes.load("taylor_green_3d", resolution=n, model=LES[les])
+    metrics, scene.metrics = scene.metrics, None  # the outputs are taken here, between runs without outputs
     sim = ws.Simulation(scene, device=device, quiet=True)
     t0 = time.perf_counter()
     blew = None
 
-    def cb(s):
-        if on_partial is not None and len(s.metrics_history) % partial_every == 0:
-            on_partial(_result(s, n, les, time.perf_counter() - t0, None, complete=False))
+    def output():
+        sim.metrics_history.append(dict({"time": sim.time}, **metrics(order_free_snapshot(sim))))
+        if on_partial is not None and len(sim.metrics_history) % partial_every == 0:
+            on_partial(_result(sim, n, les, time.perf_counter() - t0, None, complete=False))
 
     try:
-        sim.run(t_end=t_end, output_every=output_every, callback=cb)
+        output()
+        k = 1
+        while True:
+            t_out = min(k * output_every, t_end)
+            sim.run(t_end=t_out)
+            output()
+            if t_out >= t_end:
+                break
+            k += 1
     except ws.SimulationBlowUp as e:
         blew = " ".join(str(e).splitlines()[:2])
     return _result(sim, n, les, time.perf_counter() - t0, blew)
@@ -87,7 +115,7 @@ def _result(sim, n, les, wall, blew, complete=True):
     eps = dissipation(t, ek)
     eps_z = np.array([m.get("eps_enstrophy", np.nan) for m in hist])
     emax, tmax = peak(t, eps) if len(t) > 2 else (float("nan"), float("nan"))
-    run_wall = sim.wall_seconds if complete else wall
+    run_wall = sim.wall_seconds
     return {"resolution": n, "les": les, "complete": complete, "particles": sim.n_fluid, "steps": sim.step_count,
             "wall_seconds": wall, "run_wall_seconds": run_wall, "blow_up": blew,
             "particle_steps_per_second": sim.n_fluid * sim.step_count / max(run_wall, 1e-9),

@@ -39,6 +39,18 @@ def test_a_few_steps(device, les):
     assert np.all(np.array(r["eps"]) > 0)
 
 
+def test_order_free_outputs_equal_the_snapshot_metrics(device):
+    # run_one takes its outputs between runs from the device arrays without the id reorder; the same run through
+    # Simulation.run with the scene's metrics on full snapshots must give the same series (sums in another order)
+    r = tgv3d.run_one(8, "on", device, t_end=0.02, output_every=0.01)
+    scene = ws.scenes.load("taylor_green_3d", resolution=8, model=tgv3d.LES["on"])
+    sim = ws.Simulation(scene, device=device, quiet=True).run(t_end=0.02, output_every=0.01)
+    assert r["steps"] == sim.step_count
+    for key in ("t", "E_k", "eps_enstrophy"):
+        ref = np.array([m[key] for m in sim.metrics_history])
+        np.testing.assert_allclose(r[key], ref, rtol=1e-9, err_msg=key)
+
+
 def test_peak_finder():
     t = np.linspace(0.0, 20.0, 201)
     eps = 0.0128 - 1e-4 * (t - 8.97) ** 2
