@@ -22,7 +22,6 @@ import sys
 import time
 
 import numpy as np
-import warp as wp
 
 import warp_sph as ws
 from warp_sph.io.hdf5 import atomic_write_json
@@ -62,24 +61,9 @@ def read_reference(path):
     return {"t": a[:, 0], "E_k": a[:, 1], "eps": a[:, 2]}
 
 
-def order_free_snapshot(sim):
-    """The fields the scene's metrics read (kind, mass, v, rho, vorticity, time), straight from the device in the
-    solver's particle order: E_k and the enstrophy are sums, so the id reorder of Simulation.snapshot (~16 arrays of
-    N, seconds per output at 128^3 on the host) is not needed.  Same refresh and vorticity pass as the snapshot."""
-    from warp_sph.render.diagnostics import particle_diagnostics
-
-    s, st = sim.solver, sim.solver.state
-    n = st.n
-    with wp.ScopedDevice(sim.device):
-        s.refresh()
-        omega = particle_diagnostics(s)["omega"]
-    rho0 = np.array([c[0] for c in sim.model.phase_constants()])
-    return {"time": sim.time, "kind": st.kind.numpy()[:n], "mass": st.mass.numpy()[:n], "v": st.v.numpy()[:n],
-            "rho": rho0[st.phase.numpy()[:n]] + st.rhop.numpy()[:n].astype(np.float64), "vorticity": omega.numpy()[:n]}
-
-
 def run_one(n, les, device, t_end, output_every, on_partial=None, partial_every=10):
-    """Run N^3 with LES on/off to t_end with the scene's metrics every output_every (from order_free_snapshot);
+    """Run N^3 with LES on/off to t_end with the scene's metrics every output_every, on snapshots in
+    the solver's order (E_k and the enstrophy are sums: the id reorder, seconds per output at 128^3, is not needed);
     on_partial(result so far) every `partial_every` outputs (a run cut short by a time limit keeps its history).
     run_wall_seconds counts the stepping only; wall_seconds includes the outputs."""
     scene = ws.scenes.load("taylor_green_3d", resolution=n, model=LES[les])
@@ -89,7 +73,7 @@ def run_one(n, les, device, t_end, output_every, on_partial=None, partial_every=
     blew = None
 
     def output():
-        sim.metrics_history.append(dict({"time": sim.time}, **metrics(order_free_snapshot(sim))))
+        sim.metrics_history.append(dict({"time": sim.time}, **metrics(sim.snapshot(order="solver"))))
         if on_partial is not None and len(sim.metrics_history) % partial_every == 0:
             on_partial(_result(sim, n, les, time.perf_counter() - t0, None, complete=False))
 

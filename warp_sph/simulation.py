@@ -520,15 +520,24 @@ class Simulation:
         raise SimulationBlowUp(msg, diag, path)
 
     # ------------------------------------------------------------------ output
-    def snapshot(self) -> dict:
-        """Current state as numpy arrays (positions with dim components) plus time, step and metadata."""
+    def snapshot(self, order: str = "id") -> dict:
+        """Current state as numpy arrays (positions with dim components) plus time, step and metadata.
+        order "id": particles in id order (fluid first, then walls), as in the HDF5 files; "solver": the order the
+        solver keeps them in on the device, which saves the reorder (seconds per output at millions of particles)
+        where only sums over the particles are wanted."""
+        if order not in ("id", "solver"):
+            raise ConfigError(f"snapshot: order must be 'id' or 'solver', got {order!r}")
         with wp.ScopedDevice(self.device):
             self.solver.refresh()
         st, sc, ps = self.solver.state, self.solver.scratch, self.pset
         dim = ps.dim
         n = st.n
-        order = np.argsort(st.id.numpy()[:n], kind="stable")  # back to the ParticleSet's (id) order
-        get = lambda a: a.numpy()[:n][order]  # noqa: E731
+        if order == "id":
+            order = np.argsort(st.id.numpy()[:n], kind="stable")  # back to the ParticleSet's (id) order
+            get = lambda a: a.numpy()[:n][order]  # noqa: E731
+        else:
+            order = slice(None)
+            get = lambda a: a.numpy()[:n].copy()  # noqa: E731  (on the CPU a.numpy() is the device memory itself)
         x = get(st.x)
         rp = get(st.rhop)
         fluid = get(st.kind) == KIND_FLUID

@@ -134,3 +134,20 @@ def test_simulation_rejects_unusable_out_dir_save_path_and_step_count(tmp_path):
         sim.save(str(blocker / "snap.h5"))
     with pytest.raises(ws.ConfigError, match=r"n_steps must be a whole number of steps >= 0, got -3"):
         sim.advance(-3)
+
+
+def test_snapshot_in_solver_order_holds_the_same_particles(device):
+    # snapshot(order="solver") skips the id reorder: sorted by id it must equal the id-ordered snapshot field by field,
+    # and be a copy (on the CPU a.numpy() is the device memory itself)
+    sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=10), device=device, quiet=True).run(t_end=0.02)
+    a, b = sim.snapshot(), sim.snapshot(order="solver")
+    o = np.argsort(b["id"], kind="stable")
+    arrays = [k for k, v in a.items() if isinstance(v, np.ndarray) and v.ndim > 0 and len(v) == len(o)]
+    assert {"x", "v", "rho", "p", "lambda", "vorticity"} <= set(arrays)
+    for k in arrays:
+        np.testing.assert_array_equal(a[k], b[k][o], err_msg=k)
+    x_full = b["x_full"].copy()
+    sim.run(t_end=0.04)  # the fluid moves on; the snapshot must not
+    np.testing.assert_array_equal(b["x_full"], x_full)
+    with pytest.raises(ws.ConfigError, match="order must be 'id' or 'solver'"):
+        sim.snapshot(order="x")
