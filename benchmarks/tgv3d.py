@@ -89,6 +89,9 @@ def run_one(n, les, device, t_end, output_every, on_partial=None, partial_every=
             k += 1
     except ws.SimulationBlowUp as e:
         blew = " ".join(str(e).splitlines()[:2])
+    except KeyboardInterrupt:  # a time limit (timeout -s INT): keep the outputs taken so far, marked incomplete
+        print(f"[tgv3d] {n}^3 LES {les}: interrupted at t = {sim.time:.3f}", flush=True)
+        return _result(sim, n, les, time.perf_counter() - t0, None, complete=False)
     return _result(sim, n, les, time.perf_counter() - t0, blew)
 
 
