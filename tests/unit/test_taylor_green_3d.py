@@ -51,6 +51,23 @@ def test_order_free_outputs_equal_the_snapshot_metrics(device):
         np.testing.assert_allclose(r[key], ref, rtol=1e-9, err_msg=key)
 
 
+def test_an_interrupted_run_keeps_its_outputs(device, monkeypatch):
+    # a time limit (timeout -s INT) interrupts the 3rd run toward an output: the 3 outputs before it stay, incomplete
+    calls = {"n": 0}
+    run = ws.Simulation.run
+
+    def run_then_interrupt(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return run(self, *a, **k)
+
+    monkeypatch.setattr(ws.Simulation, "run", run_then_interrupt)
+    r = tgv3d.run_one(8, "off", device, t_end=0.05, output_every=0.01)
+    assert r["complete"] is False and r["blow_up"] is None
+    assert np.allclose(r["t"], [0.0, 0.01, 0.02]) and len(r["E_k"]) == 3
+
+
 def test_peak_finder():
     t = np.linspace(0.0, 20.0, 201)
     eps = 0.0128 - 1e-4 * (t - 8.97) ** 2
