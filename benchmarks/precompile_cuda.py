@@ -1,16 +1,17 @@
 """Compile the CUDA kernels of the GPU benchmark runs ahead of time, on a machine without a GPU, into a Warp kernel
 cache that travels to the device machine: there the call's time goes to the runs, not to NVRTC.
 
-    WARP_CACHE_PATH=.gpu/kc_tgv python benchmarks/precompile_cuda.py --arch 90 --tgv
-    WARP_CACHE_PATH=.gpu/kc_acc python benchmarks/precompile_cuda.py --arch 90 --accuracy full
-    # on the device machine: cp -r .gpu/kc_tgv /tmp/kc; export WARP_CACHE_PATH=/tmp/kc
+    WARP_CACHE_PATH=DIR python benchmarks/precompile_cuda.py --arch 90 --tgv --accuracy full
+    # on the device machine: the folder's contents in /tmp/kc, export WARP_CACHE_PATH=/tmp/kc
+    # (benchmarks/stage_gpu.sh does both, with the Warp wheel that travels)
 
-Each job builds its scene on the CPU (which creates its compile-time specialised kernels, and compiles them for the
-CPU), takes two steps and a snapshot; then every Warp module holding kernels is compiled for sm_<arch> as CUBIN
-with warp.compile_aot_module, into the same cache layout Warp looks up at load time.  Warp names a module's files
-by the hash of its source and options, so the device finds them only if its Warp is the same version as here;
-anything it does not find it compiles as usual.  CUBIN, not PTX: the device's driver (CUDA 13.0) is older than
-the NVRTC inside the Warp 1.19 wheel (13.4), and then Warp itself chooses CUBIN.
+Each job runs the benchmark's own warm-up on the CPU, which creates its compile-time specialised kernels (and
+compiles them for the CPU): accuracy.warm_up per (case, variant), a few tgv3d.run_one steps.  Then every Warp module
+holding kernels is compiled for sm_<arch> as CUBIN with warp.compile_aot_module, into the same cache layout Warp
+looks up at load time.  Warp names a module's files by the hash of its source and options, so the device finds
+them only if its Warp is the same version as here; anything it does not find it compiles as usual.  CUBIN, not PTX:
+the device's driver (CUDA 13.0) is older than the NVRTC inside the Warp 1.19 wheel (13.4), and then Warp itself
+chooses CUBIN.
 """
 from __future__ import annotations
 
@@ -21,38 +22,25 @@ import time
 
 import warp as wp
 
-import warp_sph as ws
-
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 
 def tgv_jobs(resolution=8):
+    """(label, job): a few steps of benchmarks/tgv3d.py's own run, LES on and off, on the CPU."""
     import tgv3d
 
-    return [("taylor_green_3d", resolution, dict(tgv3d.LES[les])) for les in ("on", "off")]
+    return [(f"tgv3d {resolution}^3 LES {les}",
+             lambda les=les: tgv3d.run_one(resolution, les, "cpu", t_end=0.01, output_every=0.01))
+            for les in ("on", "off")]
 
 
 def accuracy_jobs(mode):
+    """(label, job): benchmarks/accuracy.py's warm-up of each (case, variant) at its ladder's first rung, on the CPU."""
     import accuracy
 
-    jobs = []
-    for case, (ladder, _length) in accuracy.LADDERS[mode].items():
-        for v, model in accuracy.VARIANTS.items():
-            jobs.append((case, ladder[0], dict(model)))
-    return jobs
-
-
-def build_and_step(name, resolution, model):
-    """On the CPU: the scene, two steps and a snapshot (the kernels a run of it launches)."""
-    import accuracy
-
-    if name in accuracy.SCENE_BUILDERS:
-        scene = accuracy.SCENE_BUILDERS[name](resolution=resolution, model=model)
-    else:
-        scene = ws.scenes.load(accuracy.SCENES.get(name, name), resolution=resolution, model=model)
-    sim = ws.Simulation(scene, device="cpu", quiet=True)
-    sim.advance(2)
-    sim.snapshot()
+    return [(f"accuracy {case} {v} res {ladder[0]}",
+             lambda case=case, v=v, res=ladder[0]: accuracy.warm_up(case, v, res, "cpu"))
+            for case, (ladder, _length) in accuracy.LADDERS[mode].items() for v in accuracy.VARIANTS]
 
 
 def compile_all_modules(arch, done):
@@ -88,12 +76,11 @@ def main(argv=None):
         ap.error("name --tgv and/or --accuracy MODE")
     wp.init()
     done = set()
-    for name, res, model in jobs:
+    for label, job in jobs:
         t0 = time.perf_counter()
-        build_and_step(name, res, model)
+        job()
         n = compile_all_modules(a.arch, done)
-        print(f"{name} res {res} {model}: {n} modules compiled for sm_{a.arch} ({time.perf_counter() - t0:.0f} s)",
-              flush=True)
+        print(f"{label}: {n} modules compiled for sm_{a.arch} ({time.perf_counter() - t0:.0f} s)", flush=True)
 
 
 if __name__ == "__main__":
