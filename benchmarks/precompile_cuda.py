@@ -54,12 +54,12 @@ def compile_all_modules(arch, done):
         key = (name, m.get_module_hash().hex())
         if key in done:
             continue
+        done.add(key)
         try:
             wp.compile_aot_module(m, arch=arch, use_ptx=False)
+            n += 1
         except RuntimeError as e:  # generic kernels without overloads only, say
             print(f"  skipped {name}: {str(e).splitlines()[0]}")
-        done.add(key)
-        n += 1
     return n
 
 

@@ -533,10 +533,10 @@ class Simulation:
         dim = ps.dim
         n = st.n
         if order == "id":
-            order = np.argsort(st.id.numpy()[:n], kind="stable")  # back to the ParticleSet's (id) order
-            get = lambda a: a.numpy()[:n][order]  # noqa: E731
+            idx = np.argsort(st.id.numpy()[:n], kind="stable")  # back to the ParticleSet's (id) order
+            get = lambda a: a.numpy()[:n][idx]  # noqa: E731
         else:
-            order = slice(None)
+            idx = slice(None)
             get = lambda a: a.numpy()[:n].copy()  # noqa: E731  (on the CPU a.numpy() is the device memory itself)
         x = get(st.x)
         rp = get(st.rhop)
@@ -575,7 +575,7 @@ class Simulation:
             "shift_velocity": fluid_only(get(sc.du)[:, :dim].copy()),
         }
         with wp.ScopedDevice(self.device):
-            snap.update(snapshot_diagnostics(self.solver, order))  # Q, vorticity, velocity gradient (kernels/post.py)
+            snap.update(snapshot_diagnostics(self.solver, idx))  # Q, vorticity, velocity gradient (kernels/post.py)
         if self.solver.open:
             snap["obid"] = get(st.obid)
             snap["open_boundaries"] = json.dumps([ob.to_dict() for ob in ps.open_boundaries])
