@@ -122,6 +122,9 @@ class Scene:
         self.periodic = [False, False, False]
         self.domain = None
         self.metrics: Optional[Callable] = None  # f(snapshot dict) -> dict of scene metrics
+        # True where metrics(snap) reads no particle by position in the arrays (sums, means, extremes, fits, ids):
+        # Simulation.run then hands it the solver-order snapshot when nothing else needs the id order
+        self.metrics_any_order: bool = False
         self.info: dict = {}  # scene parameters/reference values recorded in summary.json
         self.t_end_default: Optional[float] = None
         self.output_every_default: Optional[float] = None

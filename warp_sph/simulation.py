@@ -589,9 +589,12 @@ class Simulation:
         write_snapshot(path, snap, json.dumps(self.model.to_dict()))
 
     def _output(self, callback):
-        if self.out_dir is None and (self.scene is None or self.scene.metrics is None) and callback is None:
+        metrics = self.scene is not None and self.scene.metrics is not None
+        if self.out_dir is None and not metrics and callback is None:
             return
-        self._record_output(self.snapshot(), callback)
+        # metrics alone, and order-free ones: skip the id reorder (an argsort and a gather per field per output)
+        any_order = self.out_dir is None and callback is None and getattr(self.scene, "metrics_any_order", False)
+        self._record_output(self.snapshot(order="solver" if any_order else "id"), callback)
 
     def _record_output(self, snap, callback):
         """One output time from one snapshot: the HDF5 file (and its XDMF entry), the scene's metrics, the callback."""

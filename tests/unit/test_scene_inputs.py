@@ -151,3 +151,28 @@ def test_snapshot_in_solver_order_holds_the_same_particles(device):
     np.testing.assert_array_equal(b["x_full"], x_full)
     with pytest.raises(ws.ConfigError, match="order must be 'id' or 'solver'"):
         sim.snapshot(order="x")
+
+
+def test_run_hands_order_free_metrics_the_solver_order_snapshot(device, monkeypatch):
+    # with metrics alone (no out_dir, no callback) and scene.metrics_any_order, run() skips the id reorder; the
+    # metrics must come out as from the id-ordered snapshot (same particles; sums may differ in the last bits)
+    scene = ws.scenes.load("dam_break_2d", resolution=10)
+    assert scene.metrics_any_order
+    sim = ws.Simulation(scene, device=device, quiet=True, performance=ws.Performance(reorder_every=5))
+    orders = []
+    snapshot = sim.snapshot
+    monkeypatch.setattr(sim, "snapshot", lambda order="id": orders.append(order) or snapshot(order=order))
+    sim.run(t_end=0.04, output_every=0.02)
+    assert orders and set(orders) == {"solver"}
+    assert np.any(np.diff(snapshot(order="solver")["id"]) < 0)  # the solver did reorder: the two orders differ
+    by_id = scene.metrics(snapshot(order="id"))
+    for k, v in scene.metrics(snapshot(order="solver")).items():
+        assert v == pytest.approx(by_id[k], rel=1e-6), k
+    # a callback may index particles: it gets the id order; so does a scene that does not declare its metrics order-free
+    orders.clear()
+    sim.run(t_end=0.06, output_every=0.02, callback=lambda s: None)
+    assert set(orders) == {"id"}
+    orders.clear()
+    scene.metrics_any_order = False
+    sim.run(t_end=0.08, output_every=0.02)
+    assert set(orders) == {"id"}
