@@ -115,5 +115,5 @@ def build(resolution=None, model_overrides=None, radius=0.1, g=9.81, width=6.0, 
                 "max_speed_water": float(np.linalg.norm(v[~a], axis=1).max())}
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

@@ -46,5 +46,5 @@ def build(resolution=None, model_overrides=None, H=1.0, length=4.0, U=1.0, rho0=
         }
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

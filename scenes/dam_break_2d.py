@@ -38,5 +38,5 @@ def build(resolution=None, model_overrides=None, a=A, g=9.81, tank_length=5.0, m
         return {"T": float(snap["time"]) * tscale, "Z": front / a, "front": front}
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

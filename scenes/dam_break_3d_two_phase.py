@@ -48,5 +48,5 @@ def build(resolution=None, model_overrides=None, column=(0.4, 0.6, 0.6), tank=(1
                 "max_speed_air": float(np.max(np.linalg.norm(snap["v"][f][~w], axis=1)))}
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

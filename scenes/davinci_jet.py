@@ -119,5 +119,5 @@ def build(resolution=None, model_overrides=None, phases=1, H_J=0.4, U=1.5, depth
         return out
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

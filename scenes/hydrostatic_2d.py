@@ -50,5 +50,5 @@ def build(resolution=None, model_overrides=None, H=1.0, g=9.81):
         }
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

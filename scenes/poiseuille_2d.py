@@ -45,5 +45,5 @@ def build(resolution=None, model_overrides=None, L=1.0e-3, nu=1.0e-6, F=2.0e-4, 
         }
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

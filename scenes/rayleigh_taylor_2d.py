@@ -107,5 +107,5 @@ def build(resolution=None, model_overrides=None, L=1.0, g=1.0, a0=0.15, Re=420.0
                 "heavy_min_y": float(x[heavy, 1].min()), "light_max_y": float(x[~heavy, 1].max())}
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

@@ -60,5 +60,5 @@ def build(resolution=None, model_overrides=None, L=1.0, omega=1.0, rho0=1000.0):
         }
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

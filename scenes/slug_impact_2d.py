@@ -55,5 +55,5 @@ def build(resolution=None, model_overrides=None, width=0.4, speed=4.0, pool_dept
                 "rho_ratio_min": float(rho.min()), "rho_ratio_max": float(rho.max()), "far_level": level}
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

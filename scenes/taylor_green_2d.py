@@ -48,5 +48,5 @@ def build(resolution=None, model_overrides=None, Re=100.0, U=1.0, rho0=1000.0, m
         }
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

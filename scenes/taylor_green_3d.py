@@ -56,5 +56,5 @@ def build(resolution=None, model_overrides=None, Re=1600.0, V0=1.0, L=1.0, rho0=
         return out
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene

@@ -81,5 +81,5 @@ def build(resolution=None, model_overrides=None, H=1.0, g=9.81, air_depth=0.5, w
         }
 
     scene.metrics = metrics
-    scene.metrics_any_order = True  # sums, extremes, fits and ids only
+    scene.metrics_any_order = True
     return scene
