@@ -154,9 +154,23 @@ def cmd_list(args) -> int:
 
 
 def _estimate_dt(model, h):
-    """(dt, what limits it) before the run: the fixed dt, else the acoustic limit cfl_acoustic h / c0 (the force,
-    viscous and density-diffusion limits are only known during the run and can make dt smaller)."""
-    dt, what = (model.dt, "fixed dt") if model.dt is not None else (model.cfl_acoustic * h / model.c0, "acoustic limit")
+    """(dt, what limits it) before the run (spec §7): the fixed dt, else the smallest of the limits known before
+    the first step: acoustic cfl_acoustic h / c (c: the fastest phase, or the light-heavy pair speed of a two-phase
+    model, solver.acoustic_speed), molecular viscous cfl_visc h^2 / max(mu / rho0) and, for the classical and
+    Molteni diffusion, cfl_delta h^2 / (delta h c0).  The force, Smagorinsky and LES-diffusion limits are only known
+    during the run and can make dt smaller."""
+    from warp_sph.solver import acoustic_speed
+
+    if model.dt is not None:
+        dt, what = model.dt, "fixed dt"
+    else:
+        limits = [(model.cfl_acoustic * h / acoustic_speed(model), "acoustic limit")]
+        nu = max(mu / rho0 for rho0, _, _, mu in model.phase_constants())
+        if nu > 0.0:
+            limits.append((model.cfl_visc * h * h / nu, "viscous limit"))
+        if model.density_diffusion in ("classical", "molteni") and model.delta > 0.0:
+            limits.append((model.cfl_delta * h / (model.delta * model.c0), "density-diffusion limit"))
+        dt, what = min(limits)
     if model.dt_max is not None and model.dt_max < dt:
         dt, what = model.dt_max, "dt_max"
     return dt, what
