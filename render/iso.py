@@ -59,6 +59,40 @@ def empty_mesh() -> IsoMesh:
     return IsoMesh(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros(0, np.float32))
 
 
+def periodic_images(snap: dict, x: np.ndarray, reach: float):
+    """(index, x') of the particles x (N, 3) and of their periodic images within `reach` of each periodic face of the
+    snapshot's domain (attribute period > 0 along that axis): x'[k] = x[index[k]] + shift.  Without them a field
+    sampled near a periodic face sees only half a kernel there (a gap in a slice, a cut Q or free surface)."""
+    x = np.asarray(x, np.float64).reshape(-1, 3)
+    index = np.arange(len(x))
+    period = np.zeros(3)
+    period[: len(np.ravel(snap.get("period", ())))] = np.ravel(snap.get("period", ()))
+    lo = np.zeros(3)
+    lo[: len(np.ravel(snap.get("domain_lo", ())))] = np.ravel(snap.get("domain_lo", ()))
+    for a in range(3):
+        L = float(period[a])
+        if not L > 0.0:
+            continue
+        rel = x[:, a] - lo[a]
+        near_lo, near_hi = rel < reach, rel > L - reach
+        shift = np.zeros(3)
+        shift[a] = L
+        x = np.concatenate([x, x[near_lo] + shift, x[near_hi] - shift])
+        index = np.concatenate([index, index[near_lo], index[near_hi]])
+    return index, x
+
+
+def periodic_box(snap: dict, lo: np.ndarray, hi: np.ndarray):
+    """(lo, hi) with the periodic axes set to the domain's [domain_lo, domain_lo + period]: sample one period."""
+    lo, hi = np.array(lo, np.float64), np.array(hi, np.float64)
+    period = np.ravel(snap.get("period", ()))
+    dlo = np.ravel(snap.get("domain_lo", ()))
+    for a in range(min(len(period), len(dlo), 3)):
+        if period[a] > 0.0:
+            lo[a], hi[a] = dlo[a], dlo[a] + period[a]
+    return lo, hi
+
+
 class ParticleField:
     """Particles (3D) carrying volume V, Q, |u| and a water flag, with a hash grid for sampling them."""
 
@@ -167,14 +201,18 @@ def _weld_seams(pts, faces, seam_x, spacing):
 def fluid_field(snap: dict, Q=None, device="cpu") -> ParticleField:
     """ParticleField of a snapshot's fluid particles (3D): V = m / rho, |u|, Q (snapshot's or given), water = phase 0."""
     f = np.asarray(snap["kind"]) == 0
-    x = np.asarray(snap["x_full"], np.float32)[f]
-    vol = (np.asarray(snap["mass"], np.float64) / np.asarray(snap["rho"], np.float64))[f]
-    speed = np.linalg.norm(np.asarray(snap["v"], np.float32)[f], axis=1)
+    h = float(snap["h"])
+    k, x = periodic_images(snap, np.asarray(snap["x_full"], np.float32)[f], 2.0 * h)
+    vol = (np.asarray(snap["mass"], np.float64) / np.asarray(snap["rho"], np.float64))[f][k]
+    speed = np.linalg.norm(np.asarray(snap["v"], np.float32)[f], axis=1)[k]
     if Q is None:
         Q = snap["Q"] if "Q" in snap else np.zeros(len(f), np.float32)
-    q = np.asarray(Q, np.float32)[f]
-    water = (np.asarray(snap["phase"]) == 0)[f]
-    return ParticleField(x, vol, float(snap["h"]), device, Q=q, speed=speed, water=water)
+    q = np.asarray(Q, np.float32)[f][k]
+    water = (np.asarray(snap["phase"]) == 0)[f][k]
+    pf = ParticleField(x, vol, h, device, Q=q, speed=speed, water=water)
+    if len(x):  # the grid spans one period along the periodic axes (the images only complete the kernel sums)
+        pf.lo, pf.hi = periodic_box(snap, pf.lo, pf.hi)
+    return pf
 
 
 def snapshot_surfaces(snap: dict, q_iso=200.0, spacing=None, device="cpu", max_nodes=MAX_NODES) -> dict:

@@ -22,7 +22,7 @@ from warp_sph.kernels.post import sample_grid
 
 from . import colormaps
 from .image import draw_text, fill_rect, format_number, frame_rect, new_image, text_size
-from .iso import ParticleField
+from .iso import ParticleField, periodic_box, periodic_images
 
 FIELDS = ("speed", "vorticity")
 PAGE = (1.0, 1.0, 1.0)
@@ -43,7 +43,8 @@ class Plane:
 
 def mid_plane(snap: dict, normal=None, position=None) -> Plane:
     """The slice plane of a snapshot: 2D the x-y plane; 3D normal to the horizontal axis other than x (up axis from
-    gravity, default z), through the middle of all particles; region: the particles' extent in the plane."""
+    gravity, default z), through the middle of all particles; region: the particles' extent in the plane (one period
+    along a periodic axis)."""
     dim = int(snap["dim"])
     x = np.asarray(snap["x_full"], np.float64)
     if dim == 2:
@@ -59,7 +60,7 @@ def mid_plane(snap: dict, normal=None, position=None) -> Plane:
         rest = [a for a in range(3) if a != n]
         vt = up if up in rest else rest[1]
         hz = [a for a in rest if a != vt][0]
-    lo, hi = x.min(axis=0), x.max(axis=0)
+    lo, hi = periodic_box(snap, x.min(axis=0), x.max(axis=0))  # a periodic axis: one whole period
     pos = 0.5 * (lo[n] + hi[n]) if position is None else float(position)
     if dim == 3 and not lo[n] <= pos <= hi[n]:
         raise ConfigError(f"slice position {pos:g} m is outside the particles' range [{lo[n]:g}, {hi[n]:g}] m "
@@ -71,16 +72,16 @@ def sample_plane(snap: dict, plane: Plane, spacing: float, device="cpu"):
     """(speed, omega_n, inside) on the plane grid of `spacing` [m]: arrays (n_v, n_h), row 0 at the bottom."""
     dim = int(snap["dim"])
     f = np.asarray(snap["kind"]) == 0
-    x = np.asarray(snap["x_full"], np.float32)[f]
-    vol = (np.asarray(snap["mass"], np.float64) / np.asarray(snap["rho"], np.float64))[f]
-    v = np.asarray(snap["v"], np.float32)[f]
+    k, x = periodic_images(snap, np.asarray(snap["x_full"], np.float32)[f], 2.0 * float(snap["h"]))
+    vol = (np.asarray(snap["mass"], np.float64) / np.asarray(snap["rho"], np.float64))[f][k]
+    v = np.asarray(snap["v"], np.float32)[f][k]
     speed = np.linalg.norm(v, axis=1)
     if "vorticity" in snap:
-        om = np.asarray(snap["vorticity"], np.float32)[f][:, plane.normal]
+        om = np.asarray(snap["vorticity"], np.float32)[f][k][:, plane.normal]
     else:
         from .diagnostics import diagnostics_from_snapshot
 
-        om = diagnostics_from_snapshot(snap, device)["vorticity"][f][:, plane.normal]
+        om = diagnostics_from_snapshot(snap, device)["vorticity"][f][k][:, plane.normal]
     pf = ParticleField(x, vol, float(snap["h"]), device, Q=om, speed=speed, water=np.ones(len(x), np.int32))
     if dim == 2:
         pf.alpha = wendland_c2_alpha(2, pf.h)  # V_j are areas in 2D: the 2D kernel normalises sum W V to 1

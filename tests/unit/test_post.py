@@ -125,3 +125,26 @@ def test_hdf5_snapshot_stores_diagnostics(tmp_path):
     np.testing.assert_allclose(G, np.broadcast_to([[0.0, -OMEGA], [OMEGA, 0.0]], G.shape), atol=0.02 * OMEGA)
     np.testing.assert_allclose(snap["Q"], OMEGA**2, rtol=0.02)
     np.testing.assert_allclose(snap["vorticity"][:, 2], 2 * OMEGA, rtol=0.02)
+
+
+def test_periodic_box_has_no_free_surface_and_spans_one_period():
+    """A fully periodic box of fluid (3D Taylor-Green-like) has no free surface: the colour = 1/2 mesh is empty (the
+    periodic images fill the kernel sums at the faces) and the sampling grid is the period [domain_lo, + period]."""
+    from warp_sph.render.iso import fluid_field, snapshot_surfaces
+
+    n, dx = 10, 0.1
+    g = (np.arange(n) + 0.5) * dx - 0.5
+    X = np.stack(np.meshgrid(g, g, g, indexing="ij"), axis=-1).reshape(-1, 3).astype(np.float32)
+    N = len(X)
+    rho = np.full(N, 1.0)
+    snap = {"dim": 3, "dx": dx, "h": 1.5 * dx, "x_full": X, "v": np.zeros((N, 3), np.float32), "mass": rho * dx**3,
+            "rho": rho, "kind": np.zeros(N, int), "phase": np.zeros(N, int), "Q": np.zeros(N, np.float32),
+            "period": np.array([1.0, 1.0, 1.0]), "domain_lo": np.full(3, -0.5), "domain_hi": np.full(3, 0.5)}
+    pf = fluid_field(snap, device=DEV)
+    np.testing.assert_allclose(pf.lo, -0.5)
+    np.testing.assert_allclose(pf.hi, 0.5)
+    surf = snapshot_surfaces(snap, device=DEV)
+    assert len(surf["free_surface"].faces) == 0
+    # the same particles without periodicity: a closed box-shaped free surface
+    closed = snapshot_surfaces({**snap, "period": np.zeros(3)}, device=DEV)["free_surface"]
+    assert len(closed.faces) > 100

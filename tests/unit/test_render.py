@@ -252,3 +252,46 @@ def test_slice_shear_flow_colours_and_colour_bar(dim):
     top = sv.image[sv.bar[1], (sv.bar[0] + sv.bar[2]) // 2]
     np.testing.assert_allclose(top, colormaps.apply("coolwarm", 1.0 - 0.5 / (sv.bar[3] - sv.bar[1]) if dim == 3
                                                     else 0.5 / (sv.bar[3] - sv.bar[1])), atol=1e-6)
+
+
+def periodic_tgv_snapshot(n, L=1.0, U=1.0):
+    """A 2D Taylor-Green lattice (t = 0) in the periodic box [0, L]^2: fluid only, no walls."""
+    from warp_sph.reference import taylor_green_2d_velocity
+
+    dx = L / n
+    g = (np.arange(n) + 0.5) * dx
+    X, Y = np.meshgrid(g, g, indexing="ij")
+    x = np.stack([X.ravel(), Y.ravel(), np.zeros(n * n)], axis=1).astype(np.float32)
+    v = taylor_green_2d_velocity(x.astype(np.float64), 0.0, U, 100.0, L)[:, :2].astype(np.float32)
+    N = len(x)
+    rho = np.full(N, 1000.0)
+    return {"dim": 2, "dx": dx, "h": 2.0 * dx, "time": 0.0, "scene": "tgv", "gravity": np.zeros(2),
+            "period": np.array([L, L, 0.0]), "domain_lo": np.zeros(3), "domain_hi": np.array([L, L, 0.0]),
+            "x_full": x, "v": v, "mass": rho * dx * dx, "rho": rho, "kind": np.zeros(N, int), "phase": np.zeros(N, int),
+            "vorticity": np.zeros((N, 3), np.float32)}
+
+
+def test_slice_of_a_periodic_box_is_whole_up_to_its_faces():
+    """Periodic axes: the slice spans one period and the kernel sums there take the particles across the face, so the
+    Shepard-interpolated |u| of a Taylor-Green field at a face equals its value half a period inside (|u| has period
+    L/2 along x and y), and meets |u| exact as well as inside.  Without the periodic images the sum W V falls to ~1/2
+    within a support radius of a face: no data there, or a biased value."""
+    from warp_sph.render.slices import mid_plane, sample_plane
+
+    n, L = 32, 1.0
+    snap = periodic_tgv_snapshot(n, L)
+    plane = mid_plane(snap)
+    assert plane.lo == (0.0, 0.0) and plane.hi == (L, L)  # one period, not the particles' extent dx/2 .. L - dx/2
+    m = 64
+    speed, _, inside = sample_plane(snap, plane, L / m, device=DEV)
+    assert speed.shape == (m + 1, m + 1) and inside.all()
+    half = m // 2  # nodes 0 and m lie on the faces, node m/2 in the middle
+    np.testing.assert_allclose(speed[:, : half + 1], speed[:, half:], atol=2e-4)  # shifted by L/2 along x
+    np.testing.assert_allclose(speed[: half + 1, :], speed[half:, :], atol=2e-4)  # along y
+    g = np.arange(m + 1) * (L / m)
+    Xg, Yg = np.meshgrid(g, g, indexing="xy")  # row = vertical (y), column = horizontal (x)
+    exact = np.hypot(np.cos(2 * np.pi * Xg) * np.sin(2 * np.pi * Yg), np.sin(2 * np.pi * Xg) * np.cos(2 * np.pi * Yg))
+    # away from the stagnation points (where |u| has a cone that the kernel rounds off) the smoothing of sin, cos at
+    # h = 2 dx is a few % of U: measured 4.1% at the maxima
+    smooth = exact > 0.5
+    assert np.abs(speed - exact)[smooth].max() < 0.06
