@@ -6,6 +6,7 @@ Without usd, snapshots that lack Q / vorticity get them added (rewritten atomica
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import time as _time
@@ -70,6 +71,7 @@ def post_run(run_dir, q_iso=200.0, usd=False, every=1, device="cpu", fmt="usdc",
         writer = UsdRunWriter(os.path.join(run_dir, "usd"), interval, fmt=fmt, q_iso=q_iso,
                               n_trajectories=n_trajectories, device=device, grid_spacing=grid_spacing)
     t_diag = 0.0
+    q_max = -math.inf  # the largest Q of the fluid over the frames: tells whether q_iso meets the flow at all
     for k, path in paths:
         snap = read_snapshot(path)
         t0 = _time.perf_counter()
@@ -77,6 +79,9 @@ def post_run(run_dir, q_iso=200.0, usd=False, every=1, device="cpu", fmt="usdc",
         if recompute or missing:
             snap.update(engine(snap))
         t_diag += _time.perf_counter() - t0
+        fluid = np.asarray(snap["kind"]) == 0
+        if fluid.any():
+            q_max = max(q_max, float(np.max(np.asarray(snap["Q"])[fluid])))
         if missing and not usd:
             write_snapshot(path, snap, json.dumps(snap["model"]))
         snap.setdefault("output_index", k)
@@ -87,7 +92,8 @@ def post_run(run_dir, q_iso=200.0, usd=False, every=1, device="cpu", fmt="usdc",
                 print(f"[warp-sph post] frame {k}: {s['faces_Q']} Q faces, {s['faces_free_surface']} surface faces, "
                       f"{s['bytes'] / 1e6:.3g} MB, {s['surfaces_s'] + s['usd_s']:.3g} s", flush=True)
     xdmf = XdmfWriter(run_dir).write()
-    out = {"snapshots": len(paths), "diagnostics_s_per_frame": t_diag / len(paths), "xdmf": xdmf}
+    out = {"snapshots": len(paths), "diagnostics_s_per_frame": t_diag / len(paths), "xdmf": xdmf, "q_iso": q_iso,
+           "q_max": q_max if math.isfinite(q_max) else None}
     if writer is not None:
         out.update(writer.summary())
     return out

@@ -314,6 +314,10 @@ def cmd_post(args) -> int:
         print(f"{PROG}: post {args.run_dir}: {s['snapshots']} snapshot(s), diagnostics {s['diagnostics_s_per_frame']:.3g} s "
               f"per frame; XDMF {s['xdmf']}")
         _print_usd(s)
+        if args.usd and s.get("q_max") is not None and s["q_max"] < s["q_iso"]:
+            print(f"{PROG}: post: no Q = {s['q_iso']:g} 1/s^2 surface in any frame: Q in the fluid reaches at most "
+                  f"{s['q_max']:.3g} 1/s^2 at a particle; choose --q well below that (the surface is drawn on the "
+                  "kernel-smoothed field; the default suits the davinci_jet)")
     return EXIT_OK
 
 

@@ -249,3 +249,26 @@ def test_post_fills_diagnostics_of_old_snapshots(run_dir):
         for k, v in fields.items():
             np.testing.assert_allclose(snap[k], v, rtol=1e-4, atol=1e-4 * max(1.0, np.abs(v).max()), err_msg=k)
     assert os.path.isfile(os.path.join(work, "snapshots.xdmf"))
+
+
+def test_post_says_when_the_q_level_meets_no_flow(run_dir, capsys):
+    """`post --usd` with a Q level above every particle's Q (the default 200 1/s^2 is the davinci_jet's) says so and
+    names the largest Q of the fluid over the frames; a level that the flow crosses draws faces and says nothing."""
+    from warp_sph.render.post import post_run
+
+    work = os.path.join(run_dir, "post_q")
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    for f in snapshots(run_dir):
+        shutil.copy(os.path.join(run_dir, f), work)
+    fluid_q = [s["Q"][s["kind"] == 0] for s in (read_snapshot(os.path.join(work, f)) for f in snapshots(work))]
+    q_max, q_min = max(float(q.max()) for q in fluid_q), min(float(q.min()) for q in fluid_q)
+    assert q_max < 200.0 and q_min < q_max
+    capsys.readouterr()
+    assert main(["post", work, "--usd", "--device", "cpu"]) == 0
+    out = capsys.readouterr().out
+    assert "no Q = 200 1/s^2 surface in any frame" in out and f"at most {q_max:.3g} 1/s^2" in out
+    assert post_run(work, q_iso=200.0, usd=True, device="cpu")["q_max"] == pytest.approx(q_max, rel=1e-6)
+    level = 0.5 * (q_min + q_max)  # crossed by the particles' Q in at least one frame
+    assert main(["post", work, "--usd", "--q", repr(level), "--device", "cpu"]) == 0
+    assert "no Q =" not in capsys.readouterr().out
