@@ -221,15 +221,7 @@ def cmd_run(args) -> int:
                             capacity=capacity, restart_model=model_over if args.restart is not None else None)
     quiet = args.quiet or not root  # under MPI rank 0 prints and writes
     ps = sim.pset
-    if args.restart is not None:
-        if ps.name != name:
-            raise ws.ConfigError(f"--restart {args.restart}: the snapshot is of scene {ps.name!r}, not {name!r}")
-        if abs(ps.dx - scene.dx) > 1e-9 * scene.dx:
-            raise ws.ConfigError(
-                f"--restart {args.restart}: the snapshot has dx={ps.dx:.6g} m but scene {name!r} at resolution "
-                f"{resolution or mod.DEFAULT_RESOLUTION} has dx={scene.dx:.6g} m; pass the --resolution of the "
-                "original run (the scene's metrics depend on it)"
-            )
+    if args.restart is not None:  # a snapshot of another scene or resolution: ConfigError from Simulation
         if t_end <= sim.time:
             raise ws.ConfigError(f"--t-end {t_end:g} must exceed the restart snapshot time {sim.time:.6g} s")
         if not args.quiet and root:

@@ -146,7 +146,15 @@ class Simulation:
         self._snapshot_base = 0  # index of the first snapshot file this Simulation writes
         if restart is not None:
             snap = read_snapshot(restart)
-            pset = particleset_from_snapshot(snap, restart)
+            built, pset = pset, particleset_from_snapshot(snap, restart)
+            if self.scene is not None:  # the scene supplies metrics and open-boundary geometry: it must be the same
+                if pset.name != built.name:
+                    raise ConfigError(f"restart {restart}: the snapshot is of scene {pset.name!r}, not {built.name!r}")
+                if abs(pset.dx - built.dx) > 1e-9 * built.dx:
+                    raise ConfigError(
+                        f"restart {restart}: the snapshot has dx={pset.dx:.6g} m but scene {built.name!r} has "
+                        f"dx={built.dx:.6g} m; build the scene at the resolution of the original run (its metrics "
+                        "and geometry depend on it)")
             if restart_model:
                 pset.model = _changed_model(pset.model, restart_model)
             try:

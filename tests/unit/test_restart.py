@@ -156,6 +156,20 @@ def test_restart_model_changes_only_with_a_restart(tmp_path):
         ws.Simulation(scene, device="cpu", quiet=True, restart=path, restart_model={"lambda_candidate": -1.0})
 
 
+def test_restart_into_another_scene_or_resolution_is_refused(tmp_path):
+    """Through the API as through the CLI: the scene supplies the metrics (and open-boundary geometry) of the
+    continued run, so a snapshot of another scene, or of the same scene at another dx, is a ConfigError naming both."""
+    sim = _sim(tmp_path)
+    path = str(tmp_path / "snap.h5")
+    sim.save(path)
+    with pytest.raises(ws.ConfigError, match=f"scene '{SCENE}', not 'taylor_green_2d'"):
+        ws.Simulation(ws.scenes.load("taylor_green_2d", resolution=16), device="cpu", quiet=True, restart=path)
+    with pytest.raises(ws.ConfigError, match=r"dx=0\.1 m but scene 'hydrostatic_2d' has dx=0\.05 m"):
+        ws.Simulation(ws.scenes.load(SCENE, resolution=2 * RES), device="cpu", quiet=True, restart=path)
+    again = ws.Simulation(ws.scenes.load(SCENE, resolution=RES), device="cpu", quiet=True, restart=path)
+    assert again.time == sim.time and again.n_fluid == sim.n_fluid
+
+
 def test_incomplete_snapshot_is_a_config_error(tmp_path):
     sim = _sim(tmp_path)
     path = str(tmp_path / "snap.h5")
