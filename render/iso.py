@@ -59,24 +59,24 @@ def empty_mesh() -> IsoMesh:
     return IsoMesh(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.int32), np.zeros(0, np.float32))
 
 
+def _vec3(snap: dict, key: str) -> np.ndarray:
+    """A snapshot's per-axis attribute (period, domain_lo) as 3 components, zeros where absent (2D, old files)."""
+    a = np.ravel(np.asarray(snap.get(key, ()), np.float64))[:3]
+    return np.concatenate([a, np.zeros(3 - len(a))])
+
+
 def periodic_images(snap: dict, x: np.ndarray, reach: float):
     """(index, x') of the particles x (N, 3) and of their periodic images within `reach` of each periodic face of the
     snapshot's domain (attribute period > 0 along that axis): x'[k] = x[index[k]] + shift.  Without them a field
     sampled near a periodic face sees only half a kernel there (a gap in a slice, a cut Q or free surface)."""
     x = np.asarray(x, np.float64).reshape(-1, 3)
     index = np.arange(len(x))
-    period = np.zeros(3)
-    period[: len(np.ravel(snap.get("period", ())))] = np.ravel(snap.get("period", ()))
-    lo = np.zeros(3)
-    lo[: len(np.ravel(snap.get("domain_lo", ())))] = np.ravel(snap.get("domain_lo", ()))
-    for a in range(3):
-        L = float(period[a])
-        if not L > 0.0:
-            continue
+    period, lo = _vec3(snap, "period"), _vec3(snap, "domain_lo")
+    for a in np.nonzero(period > 0.0)[0]:
         rel = x[:, a] - lo[a]
-        near_lo, near_hi = rel < reach, rel > L - reach
+        near_lo, near_hi = rel < reach, rel > period[a] - reach
         shift = np.zeros(3)
-        shift[a] = L
+        shift[a] = period[a]
         x = np.concatenate([x, x[near_lo] + shift, x[near_hi] - shift])
         index = np.concatenate([index, index[near_lo], index[near_hi]])
     return index, x
@@ -85,12 +85,19 @@ def periodic_images(snap: dict, x: np.ndarray, reach: float):
 def periodic_box(snap: dict, lo: np.ndarray, hi: np.ndarray):
     """(lo, hi) with the periodic axes set to the domain's [domain_lo, domain_lo + period]: sample one period."""
     lo, hi = np.array(lo, np.float64), np.array(hi, np.float64)
-    period = np.ravel(snap.get("period", ()))
-    dlo = np.ravel(snap.get("domain_lo", ()))
-    for a in range(min(len(period), len(dlo), 3)):
-        if period[a] > 0.0:
-            lo[a], hi[a] = dlo[a], dlo[a] + period[a]
+    period, dlo = _vec3(snap, "period"), _vec3(snap, "domain_lo")
+    per = period > 0.0
+    lo[per], hi[per] = dlo[per], dlo[per] + period[per]
     return lo, hi
+
+
+def fluid_images(snap: dict):
+    """(index, x, V, v) of a snapshot's fluid particles and their periodic images within one support radius 2h of
+    the periodic faces: index into the fluid particles, positions (M, 3), volumes m / rho, velocities."""
+    f = np.asarray(snap["kind"]) == 0
+    k, x = periodic_images(snap, np.asarray(snap["x_full"], np.float32)[f], 2.0 * float(snap["h"]))
+    vol = (np.asarray(snap["mass"], np.float64) / np.asarray(snap["rho"], np.float64))[f][k]
+    return k, x, vol, np.asarray(snap["v"], np.float32)[f][k]
 
 
 class ParticleField:
@@ -201,15 +208,12 @@ def _weld_seams(pts, faces, seam_x, spacing):
 def fluid_field(snap: dict, Q=None, device="cpu") -> ParticleField:
     """ParticleField of a snapshot's fluid particles (3D): V = m / rho, |u|, Q (snapshot's or given), water = phase 0."""
     f = np.asarray(snap["kind"]) == 0
-    h = float(snap["h"])
-    k, x = periodic_images(snap, np.asarray(snap["x_full"], np.float32)[f], 2.0 * h)
-    vol = (np.asarray(snap["mass"], np.float64) / np.asarray(snap["rho"], np.float64))[f][k]
-    speed = np.linalg.norm(np.asarray(snap["v"], np.float32)[f], axis=1)[k]
+    k, x, vol, v = fluid_images(snap)
     if Q is None:
         Q = snap["Q"] if "Q" in snap else np.zeros(len(f), np.float32)
     q = np.asarray(Q, np.float32)[f][k]
     water = (np.asarray(snap["phase"]) == 0)[f][k]
-    pf = ParticleField(x, vol, h, device, Q=q, speed=speed, water=water)
+    pf = ParticleField(x, vol, float(snap["h"]), device, Q=q, speed=np.linalg.norm(v, axis=1), water=water)
     if len(x):  # the grid spans one period along the periodic axes (the images only complete the kernel sums)
         pf.lo, pf.hi = periodic_box(snap, pf.lo, pf.hi)
     return pf

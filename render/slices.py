@@ -22,7 +22,7 @@ from warp_sph.kernels.post import sample_grid
 
 from . import colormaps
 from .image import draw_text, fill_rect, format_number, frame_rect, new_image, text_size
-from .iso import ParticleField, periodic_box, periodic_images
+from .iso import ParticleField, fluid_images, periodic_box
 
 FIELDS = ("speed", "vorticity")
 PAGE = (1.0, 1.0, 1.0)
@@ -72,9 +72,7 @@ def sample_plane(snap: dict, plane: Plane, spacing: float, device="cpu"):
     """(speed, omega_n, inside) on the plane grid of `spacing` [m]: arrays (n_v, n_h), row 0 at the bottom."""
     dim = int(snap["dim"])
     f = np.asarray(snap["kind"]) == 0
-    k, x = periodic_images(snap, np.asarray(snap["x_full"], np.float32)[f], 2.0 * float(snap["h"]))
-    vol = (np.asarray(snap["mass"], np.float64) / np.asarray(snap["rho"], np.float64))[f][k]
-    v = np.asarray(snap["v"], np.float32)[f][k]
+    k, x, vol, v = fluid_images(snap)
     speed = np.linalg.norm(v, axis=1)
     if "vorticity" in snap:
         om = np.asarray(snap["vorticity"], np.float32)[f][k][:, plane.normal]
