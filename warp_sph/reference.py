@@ -60,3 +60,20 @@ def poiseuille_velocity(y, t, F, nu, L, n_terms=200):
             u -= 4.0 * F * L**2 / (nu * math.pi**3 * k**3) * np.sin(k * math.pi * y / L) * np.exp(
                 -(k**2) * math.pi**2 * nu * t / L**2)
     return u
+
+
+def couette_velocity(y, t, U, nu, L, n_terms=200):
+    """Plane Couette start-up (Morris 1997): plate y = L moves at U from t = 0, plate y = 0 fixed, fluid at rest;
+    u = U y / L + sum_n 2U/(n pi) (-1)^n sin(n pi y / L) exp(-nu n^2 pi^2 t / L^2)."""
+    y = np.asarray(y, dtype=np.float64)
+    u = U * y / L
+    if t is not None and np.isfinite(t):
+        for n in range(1, n_terms + 1):
+            u += 2.0 * U / (n * math.pi) * (-1) ** n * np.sin(n * math.pi * y / L) * math.exp(
+                -nu * n * n * math.pi**2 * t / L**2)
+    return u
+
+
+def standing_wave_period(k, depth, g):
+    """Linear gravity wave (Airy) of wavenumber k on water of depth H: omega^2 = g k tanh(k H); T = 2 pi / omega."""
+    return 2.0 * math.pi / math.sqrt(g * k * math.tanh(k * depth))

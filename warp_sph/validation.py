@@ -14,7 +14,8 @@ import numpy as np
 import warp_sph as ws
 from warp_sph.reference import DAM_BREAK_KO, DAM_BREAK_MM_225, DAM_BREAK_MM_1125
 
-CASES = ("hydrostatic", "taylor_green", "dam_break", "rotating_patch", "poiseuille", "rayleigh_taylor")
+CASES = ("hydrostatic", "taylor_green", "dam_break", "rotating_patch", "poiseuille", "rayleigh_taylor", "couette",
+         "standing_wave")
 
 
 class Check:
@@ -206,6 +207,59 @@ def poiseuille(device="cpu", quick=False, model=None, resolution=None, t_end=Non
     chk("transient max |u - u_exact| / u_max", trans, "<", 0.02)
     metrics = {"resolution": res, "steady_centreline_error": steady, "transient_max_error": trans}
     return _result("poiseuille", chk, metrics, t0, sim)
+
+
+# ---------------------------------------------------------------------------------------------- Couette (moving wall)
+def couette(device="cpu", quick=False, model=None, resolution=None, t_end=None):
+    """Couette start-up against the series solution (Morris 1997): a moving wall of user wall particles."""
+    res = resolution or (20 if quick else 40)
+    t0 = time.perf_counter()
+    scene = ws.scenes.load("couette_2d", resolution=res, model=model)
+    L, nu = scene.info["L"], scene.info["nu"]
+    tend = t_end or 1.0 * L * L / nu
+    sim = _run(scene, device, tend, tend / 20)
+    hist = sim.metrics_history[1:]
+    trans = max(m["max_error_over_U"] for m in hist)
+    last = hist[-1]
+    steady = abs(last["centreline_velocity"] / last["centreline_exact"] - 1.0)
+    chk = Check()
+    chk("steady centreline |u/u_exact - 1|", steady, "<", 0.01)
+    chk("transient max |u - u_exact| / U", trans, "<", 0.02)
+    metrics = {"resolution": res, "steady_centreline_error": steady, "transient_max_error": trans}
+    return _result("couette", chk, metrics, t0, sim)
+
+
+# ---------------------------------------------------------------------------------------------- standing wave
+def zero_crossings(t, s):
+    """Times where the series s(t) changes sign, by linear interpolation."""
+    t, s = np.asarray(t, float), np.asarray(s, float)
+    i = np.nonzero(np.signbit(s[:-1]) != np.signbit(s[1:]))[0]
+    return t[i] + (t[i + 1] - t[i]) * s[i] / (s[i] - s[i + 1])
+
+
+def standing_wave(device="cpu", quick=False, model=None, resolution=None, periods=2.5, **params):
+    """Mode-1 standing wave from rest: period from the zero crossings of the mode amplitude against linear theory
+    (2 pi / sqrt(g k tanh kH)), and the amplitude kept over the run (free-surface dynamics, no spurious damping)."""
+    res = resolution or (20 if quick else 40)
+    t0 = time.perf_counter()
+    scene = ws.scenes.load("standing_wave_2d", resolution=res, model=model, **params)
+    T, a = scene.info["period_theory"], scene.info["a"]
+    sim = _run(scene, device, periods * T, T / 40)
+    hist = sim.metrics_history
+    t = np.array([m["time"] for m in hist])
+    amp = np.array([m["mode_amplitude"] for m in hist])
+    zc = zero_crossings(t, amp)
+    period = float(2.0 * np.mean(np.diff(zc))) if len(zc) >= 2 else float("nan")
+    # crest amplitude of the last half period against the first
+    first = float(np.max(np.abs(amp[t <= 0.5 * T])))
+    last = float(np.max(np.abs(amp[t >= t[-1] - 0.5 * T]))) if len(t) else float("nan")
+    chk = Check()
+    chk("|T_SPH / T_linear - 1|", abs(period / T - 1.0), "<", 0.03)
+    chk("amplitude kept: last crest / first crest", last / first if first > 0 else float("nan"), ">", 0.8)
+    chk("mean level drift / a", abs(hist[-1]["mean_level"] - hist[0]["mean_level"]) / a, "<", 0.2)
+    metrics = {"resolution": res, "period": period, "period_theory": T, "zero_crossings": zc.tolist(),
+               "first_crest": first, "last_crest": last, "amplitude_series": amp.tolist()}
+    return _result("standing_wave", chk, metrics, t0, sim)
 
 
 # ---------------------------------------------------------------------------------------------- Rayleigh-Taylor §10.5

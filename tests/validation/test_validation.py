@@ -32,6 +32,14 @@ def test_dam_break_quick(device):
     _assert(V.dam_break(device, quick=True))
 
 
+def test_couette_quick(device):
+    """A moving wall of user wall particles (Scene.add_wall_particles(velocity=...)) against the series solution."""
+    _assert(V.couette(device, quick=True))
+
+
+def test_standing_wave_quick(device):
+    """Free-surface gravity wave: period within 3% of linear theory, amplitude kept over 2.5 periods."""
+    _assert(V.standing_wave(device, quick=True))
 
 
 def test_rotating_patch_quick(device):
@@ -86,6 +94,16 @@ def test_rotating_patch_full(device):
 @pytest.mark.slow
 def test_rotating_patch_plain_fails_full(device):
     assert V.rotating_patch(device, plain=True)["passed"]
+
+
+@pytest.mark.slow
+def test_couette_full(device):
+    _assert(V.couette(device))
+
+
+@pytest.mark.slow
+def test_standing_wave_full(device):
+    _assert(V.standing_wave(device))
 
 
 @pytest.mark.slow
