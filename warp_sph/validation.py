@@ -189,44 +189,36 @@ def rotating_patch(device="cpu", quick=False, model=None, resolution=None, t_end
     return out
 
 
-# ---------------------------------------------------------------------------------------------- Poiseuille §10.9
-def poiseuille(device="cpu", quick=False, model=None, resolution=None, t_end=None):
-    """Transient and steady plane Poiseuille flow against the Morris 1997 series solution."""
+# ---------------------------------------------------------------------------------- Poiseuille §10.9 and Couette
+def _plate_flow(case, scene_name, error_key, scale_name, device, quick, model, resolution, t_end):
+    """A start-up flow between plates against its series solution: the largest error over the run (transient) and
+    the centreline velocity at the end (steady, ~10 decay times of the slowest mode after L^2 / nu)."""
     res = resolution or (20 if quick else 40)
     t0 = time.perf_counter()
-    scene = ws.scenes.load("poiseuille_2d", resolution=res, model=model)
-    L, nu = scene.info["L"], scene.info["nu"]
-    tend = t_end or 1.0 * L * L / nu  # ~10 decay times of the slowest mode
-    sim = _run(scene, device, tend, tend / 20)
-    hist = sim.metrics_history[1:]
-    trans = max(m["max_error_over_umax"] for m in hist)
-    last = hist[-1]
-    steady = abs(last["centreline_velocity"] / last["centreline_exact"] - 1.0)
-    chk = Check()
-    chk("steady centreline |u/u_exact - 1|", steady, "<", 0.01)
-    chk("transient max |u - u_exact| / u_max", trans, "<", 0.02)
-    metrics = {"resolution": res, "steady_centreline_error": steady, "transient_max_error": trans}
-    return _result("poiseuille", chk, metrics, t0, sim)
-
-
-# ---------------------------------------------------------------------------------------------- Couette (moving wall)
-def couette(device="cpu", quick=False, model=None, resolution=None, t_end=None):
-    """Couette start-up against the series solution (Morris 1997): a moving wall of user wall particles."""
-    res = resolution or (20 if quick else 40)
-    t0 = time.perf_counter()
-    scene = ws.scenes.load("couette_2d", resolution=res, model=model)
+    scene = ws.scenes.load(scene_name, resolution=res, model=model)
     L, nu = scene.info["L"], scene.info["nu"]
     tend = t_end or 1.0 * L * L / nu
     sim = _run(scene, device, tend, tend / 20)
     hist = sim.metrics_history[1:]
-    trans = max(m["max_error_over_U"] for m in hist)
+    trans = max(m[error_key] for m in hist)
     last = hist[-1]
     steady = abs(last["centreline_velocity"] / last["centreline_exact"] - 1.0)
     chk = Check()
     chk("steady centreline |u/u_exact - 1|", steady, "<", 0.01)
-    chk("transient max |u - u_exact| / U", trans, "<", 0.02)
+    chk(f"transient max |u - u_exact| / {scale_name}", trans, "<", 0.02)
     metrics = {"resolution": res, "steady_centreline_error": steady, "transient_max_error": trans}
-    return _result("couette", chk, metrics, t0, sim)
+    return _result(case, chk, metrics, t0, sim)
+
+
+def poiseuille(device="cpu", quick=False, model=None, resolution=None, t_end=None):
+    """Transient and steady plane Poiseuille flow against the Morris 1997 series solution."""
+    return _plate_flow("poiseuille", "poiseuille_2d", "max_error_over_umax", "u_max", device, quick, model, resolution,
+                       t_end)
+
+
+def couette(device="cpu", quick=False, model=None, resolution=None, t_end=None):
+    """Couette start-up against the series solution (Morris 1997): a moving plate of user wall particles."""
+    return _plate_flow("couette", "couette_2d", "max_error_over_U", "U", device, quick, model, resolution, t_end)
 
 
 # ---------------------------------------------------------------------------------------------- standing wave
