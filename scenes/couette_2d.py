@@ -1,15 +1,12 @@
 """Plane Couette start-up (Morris et al. 1997): fluid at rest between a fixed plate y = 0 and a plate y = L that
-moves at U from t = 0, periodic x.  The moving plate is a user wall (`Scene.add_wall_particles(velocity=...)`).
+moves at U from t = 0, periodic x.  The moving plate is `Scene.add_wall_box(..., velocity=(U, 0))`.
 resolution = particles across the channel."""
-import math
-
 import numpy as np
 
 import warp_sph as ws
 from warp_sph.reference import couette_velocity
-from warp_sph.scene import lattice_box
 
-DESCRIPTION = "2D Couette start-up, L = 1 mm, nu = 1e-6, top plate U = 1.25e-5 m/s (Re = 0.0125); resolution = particles across"
+DESCRIPTION = "2D Couette start-up, L = 1 mm, nu = 1e-6, top plate at U = 1.25e-5 m/s; resolution = particles across"
 DEFAULT_RESOLUTION = 20
 T_END = 1.0
 OUTPUT_EVERY = 0.05
@@ -28,12 +25,7 @@ def build(resolution=None, model_overrides=None, L=1.0e-3, nu=1.0e-6, U=1.25e-5,
     scene.add_fluid_box((0.0, 0.0), (Lx, L))
     scene.set_periodic(x=True)
     scene.add_wall_box((0.0, 0.0), (Lx, L), slip="no-slip", faces=["-y"])
-    # the moving plate: lattice layers above y = L, mirror images through y = L for the no-slip velocity
-    layers = int(math.ceil(2.0 * model.smoothing_length(2, dx) / dx - 1e-9))
-    top = lattice_box(np.array([0.0, L, 0.0]), np.array([Lx, L + layers * dx, 0.0]), dx, 2)
-    mirror = np.zeros_like(top)
-    mirror[:, 1] = 2.0 * (L - top[:, 1])
-    scene.add_wall_particles(top, slip="no-slip", velocity=(U, 0.0), mirror=mirror)
+    scene.add_wall_box((0.0, 0.0), (Lx, L), slip="no-slip", faces=["+y"], velocity=(U, 0.0))  # the moving plate
     scene.set_domain((0.0, -0.5 * L - 5 * dx), (Lx, 1.5 * L + 5 * dx))
     scene.info = {"L": L, "nu": nu, "U": U}
 

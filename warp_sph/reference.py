@@ -75,5 +75,5 @@ def couette_velocity(y, t, U, nu, L, n_terms=200):
 
 
 def standing_wave_period(k, depth, g):
-    """Linear gravity wave (Airy) of wavenumber k on water of depth H: omega^2 = g k tanh(k H); T = 2 pi / omega."""
+    """Linear gravity wave (Airy), wavenumber k, water of this depth: omega^2 = g k tanh(k depth); T = 2 pi/omega."""
     return 2.0 * math.pi / math.sqrt(g * k * math.tanh(k * depth))

@@ -118,7 +118,8 @@ class Scene:
         self.name = name
         self._fluid = []  # (points, velocity, pressure, phase)
         self._fluid_boxes = []
-        self._wall_specs = []  # ("box", lo, hi, layers, kind, faces) or ("points", pts, kind, velocity)
+        # ("box", lo, hi, layers, kind, faces, velocity) or ("points", pts, kind, velocity, mirror)
+        self._wall_specs = []
         self.periodic = [False, False, False]
         self.domain = None
         self.metrics: Optional[Callable] = None  # f(snapshot dict) -> dict of scene metrics
@@ -199,11 +200,13 @@ class Scene:
         return a
 
     # ------------------------------------------------------------------ walls
-    def add_wall_box(self, lo, hi, thickness_layers=None, slip="free", faces="tank"):
+    def add_wall_box(self, lo, hi, thickness_layers=None, slip="free", faces="tank", velocity=None):
         """Dummy wall particles (Adami 2012) lining the box [lo, hi] from outside.
 
         faces: "tank" (every face but the top, i.e. the one against gravity), "all", or a list such as ["-y", "+y"].
         slip: "free" or "no-slip".  Faces along periodic axes are skipped.
+        velocity: None (at rest), a vector or f(X) -> V: the prescribed velocity of these wall particles (a moving
+        plate or lid; call once per face for walls that move differently).
         """
         lo = _vec(lo, self.dim, "add_wall_box lo")
         hi = _vec(hi, self.dim, "add_wall_box hi")
@@ -225,7 +228,8 @@ class Scene:
             bad = [f for f in fl if f not in _FACES[: 2 * self.dim]]
             if bad:
                 raise ConfigError(f"add_wall_box faces: unknown face(s) {bad}; use {list(_FACES[:2*self.dim])}")
-        self._wall_specs.append(("box", lo, hi, thickness_layers, kind, fl))
+        self._check_constant_velocity(velocity, "add_wall_box velocity")
+        self._wall_specs.append(("box", lo, hi, thickness_layers, kind, fl, velocity))
 
     def add_wall_particles(self, x, slip="free", velocity=None, mirror=None):
         """Dummy wall particles at explicit positions (N, dim or 3), optionally with a prescribed wall velocity and
@@ -412,12 +416,12 @@ class Scene:
         wall_x, wall_k, wall_v, wall_m = [], [], [], []
         for spec in self._wall_specs:
             if spec[0] == "box":
-                _, lo, hi, layers, kind, faces = spec
+                _, lo, hi, layers, kind, faces, vel = spec
                 n = layers if layers is not None else int(math.ceil(R / dx - 1e-9))
                 pts = self._wall_layers(lo, hi, n, faces)
                 wall_x.append(pts)
                 wall_k.append(np.full(len(pts), kind, np.int32))
-                wall_v.append(np.zeros((len(pts), 3)))
+                wall_v.append(self._eval_field(vel, pts, 3, "add_wall_box velocity"))
                 # point reflection through the nearest point of the box surface
                 wall_m.append(2.0 * (np.clip(pts, lo, hi) - pts))
             else:

@@ -217,7 +217,7 @@ def poiseuille(device="cpu", quick=False, model=None, resolution=None, t_end=Non
 
 
 def couette(device="cpu", quick=False, model=None, resolution=None, t_end=None):
-    """Couette start-up against the series solution (Morris 1997): a moving plate of user wall particles."""
+    """Couette start-up against the series solution (Morris 1997): a moving wall (add_wall_box velocity)."""
     return _plate_flow("couette", "couette_2d", "max_error_over_U", "U", device, quick, model, resolution, t_end)
 
 
@@ -230,8 +230,9 @@ def zero_crossings(t, s):
 
 
 def standing_wave(device="cpu", quick=False, model=None, resolution=None, periods=2.5, **params):
-    """Mode-1 standing wave from rest: period from the zero crossings of the mode amplitude against linear theory
-    (2 pi / sqrt(g k tanh kH)), and the amplitude kept over the run (free-surface dynamics, no spurious damping)."""
+    """Standing wave from rest (mode 1 unless params say otherwise): period from the zero crossings of the mode
+    amplitude against linear theory (2 pi / sqrt(g k tanh kH)), and the amplitude kept over the run (free-surface
+    dynamics, no spurious damping)."""
     res = resolution or (20 if quick else 40)
     t0 = time.perf_counter()
     scene = ws.scenes.load("standing_wave_2d", resolution=res, model=model, **params)
@@ -244,7 +245,7 @@ def standing_wave(device="cpu", quick=False, model=None, resolution=None, period
     period = float(2.0 * np.mean(np.diff(zc))) if len(zc) >= 2 else float("nan")
     # crest amplitude of the last half period against the first
     first = float(np.max(np.abs(amp[t <= 0.5 * T])))
-    last = float(np.max(np.abs(amp[t >= t[-1] - 0.5 * T]))) if len(t) else float("nan")
+    last = float(np.max(np.abs(amp[t >= t[-1] - 0.5 * T])))
     chk = Check()
     chk("|T_SPH / T_linear - 1|", abs(period / T - 1.0), "<", 0.03)
     chk("amplitude kept: last crest / first crest", last / first if first > 0 else float("nan"), ">", 0.8)

@@ -33,7 +33,7 @@ def test_dam_break_quick(device):
 
 
 def test_couette_quick(device):
-    """A moving wall of user wall particles (Scene.add_wall_particles(velocity=...)) against the series solution."""
+    """A moving wall (Scene.add_wall_box(velocity=...)) against the series solution."""
     _assert(V.couette(device, quick=True))
 
 
