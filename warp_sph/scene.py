@@ -428,8 +428,8 @@ class Scene:
                 _, pts, kind, vel, mirror = spec
                 wall_x.append(pts)
                 wall_k.append(np.full(len(pts), kind, np.int32))
-                wall_v.append(self._eval_field(vel, pts, 3, "wall velocity"))
-                wall_m.append(self._eval_field(mirror, pts, 3, "wall mirror"))
+                wall_v.append(self._eval_field(vel, pts, 3, "add_wall_particles velocity"))
+                wall_m.append(self._eval_field(mirror, pts, 3, "add_wall_particles mirror"))
         wx = np.concatenate(wall_x) if wall_x else np.zeros((0, 3))
         wk = np.concatenate(wall_k) if wall_k else np.zeros(0, np.int32)
         wv = np.concatenate(wall_v) if wall_v else np.zeros((0, 3))
