@@ -11,7 +11,8 @@ from warp_sph.model import Model
 
 _SCENES = ["hydrostatic_2d", "taylor_green_2d", "dam_break_2d", "rotating_patch_2d", "poiseuille_2d", "dam_break_3d",
            "two_layer_hydrostatic_2d", "rayleigh_taylor_2d", "bubble_rise_2d", "dam_break_3d_two_phase", "channel_2d",
-           "davinci_jet", "taylor_green_3d", "slug_impact_2d", "couette_2d", "standing_wave_2d"]
+           "davinci_jet", "taylor_green_3d", "slug_impact_2d", "couette_2d", "standing_wave_2d",
+           "lid_driven_cavity_2d"]
 
 
 # scene parameters that are physical magnitudes wherever they appear (lengths, speeds, densities, gravity's magnitude,

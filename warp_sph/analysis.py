@@ -94,3 +94,30 @@ def pressure_noise(x, p, h, select, period=None, chunk=1024):
         w = wendland_c2_weight(np.sqrt(np.sum(d * d, axis=2)), h)
         out[s : s + chunk] = p[ii] - (w @ p) / np.sum(w, axis=1)
     return out
+
+
+def mls_probe(x, f, probes, h, chunk=256):
+    """Values of the particle field f at `probes` by first-order moving least squares: the Wendland-weighted (support
+    2h) fit f ~ a + b.(x - probe) over the particles near each probe, returning a.  Exact for linear fields even where
+    the support is cut by a wall or free surface (a plain Shepard mean is biased there by the offset of the particles'
+    centroid).  x: (N, d) positions, f: (N,) or (N, k), probes: (M, d).  NaN where fewer than d + 1 particles are in
+    the support."""
+    x = np.asarray(x, np.float64)
+    f = np.asarray(f, np.float64)
+    vec = f.ndim == 2
+    f2 = f if vec else f[:, None]
+    probes = np.atleast_2d(np.asarray(probes, np.float64))
+    d = x.shape[1]
+    out = np.full((len(probes), f2.shape[1]), np.nan)
+    for s in range(0, len(probes), chunk):
+        pr = probes[s : s + chunk]
+        dx = x[None, :, :] - pr[:, None, :]
+        w = wendland_c2_weight(np.sqrt(np.sum(dx * dx, axis=2)), h)  # (m, N), 0 beyond 2h
+        for m in range(len(pr)):
+            j = np.flatnonzero(w[m] > 0.0)
+            if len(j) < d + 1:
+                continue
+            A = np.concatenate([np.ones((len(j), 1)), dx[m, j] / h], axis=1) * np.sqrt(w[m, j])[:, None]
+            coef, *_ = np.linalg.lstsq(A, f2[j] * np.sqrt(w[m, j])[:, None], rcond=None)
+            out[s + m] = coef[0]
+    return out if vec else out[:, 0]

@@ -77,3 +77,17 @@ def couette_velocity(y, t, U, nu, L, n_terms=200):
 def standing_wave_period(k, depth, g):
     """Linear gravity wave (Airy), wavenumber k, water of this depth: omega^2 = g k tanh(k depth); T = 2 pi/omega."""
     return 2.0 * math.pi / math.sqrt(g * k * math.tanh(k * depth))
+
+
+# Ghia, Ghia & Shin 1982 (J. Comput. Phys. 48, 387), lid-driven square cavity, Re = 100: Table I, u/U along the
+# vertical centreline x = L/2 against y/L; Table II, v/U along the horizontal centreline y = L/2 against x/L.
+GHIA_RE100_U = np.array([(0.0000, 0.00000), (0.0547, -0.03717), (0.0625, -0.04192), (0.0703, -0.04775),
+                         (0.1016, -0.06434), (0.1719, -0.10150), (0.2813, -0.15662), (0.4531, -0.21090),
+                         (0.5000, -0.20581), (0.6172, -0.13641), (0.7344, 0.00332), (0.8516, 0.23151),
+                         (0.9531, 0.68717), (0.9609, 0.73722), (0.9688, 0.78871), (0.9766, 0.84123),
+                         (1.0000, 1.00000)])
+GHIA_RE100_V = np.array([(0.0000, 0.00000), (0.0625, 0.09233), (0.0703, 0.10091), (0.0781, 0.10890),
+                         (0.0938, 0.12317), (0.1563, 0.16077), (0.2266, 0.17507), (0.2344, 0.17527),
+                         (0.5000, 0.05454), (0.8047, -0.24533), (0.8594, -0.22445), (0.9063, -0.16914),
+                         (0.9453, -0.10313), (0.9531, -0.08864), (0.9609, -0.07391), (0.9688, -0.05906),
+                         (1.0000, 0.00000)])

@@ -12,10 +12,11 @@ import time
 import numpy as np
 
 import warp_sph as ws
-from warp_sph.reference import DAM_BREAK_KO, DAM_BREAK_MM_225, DAM_BREAK_MM_1125
+from warp_sph import analysis
+from warp_sph.reference import GHIA_RE100_U, GHIA_RE100_V, DAM_BREAK_KO, DAM_BREAK_MM_225, DAM_BREAK_MM_1125
 
 CASES = ("hydrostatic", "taylor_green", "dam_break", "rotating_patch", "poiseuille", "rayleigh_taylor", "couette",
-         "standing_wave")
+         "standing_wave", "lid_driven_cavity")
 
 
 class Check:
@@ -253,6 +254,54 @@ def standing_wave(device="cpu", quick=False, model=None, resolution=None, period
     metrics = {"resolution": res, "period": period, "period_theory": T, "zero_crossings": zc.tolist(),
                "first_crest": first, "last_crest": last, "amplitude_series": amp.tolist()}
     return _result("standing_wave", chk, metrics, t0, sim)
+
+
+# ---------------------------------------------------------------------------------------------- lid-driven cavity
+def lid_driven_cavity(device="cpu", quick=False, model=None, resolution=None, t_end=None, u_tol=None, v_tol=None):
+    """Lid-driven cavity at Re = 100 against Ghia, Ghia & Shin 1982: the centreline profiles u(x = L/2, y) and
+    v(x, y = L/2), probed by first-order MLS at Ghia's points and averaged over the second half of the run (the
+    weakly compressible flow keeps an acoustic flicker of ~0.005 U), within u_tol and v_tol of U at every point."""
+    res = resolution or (30 if quick else 60)
+    tend = t_end or (12.0 if quick else 20.0)
+    # limits: quick L/30 0.08 / 0.04 (measured 0.065 / 0.030), full L/60 0.035 / 0.02 (measured 0.027 / 0.015;
+    # RESULTS.md session 20).  A lid that does not drive the flow misses by 0.84 U.
+    u_tol = u_tol or (0.08 if quick else 0.035)
+    v_tol = v_tol or (0.04 if quick else 0.02)
+    t0 = time.perf_counter()
+    scene = ws.scenes.load("lid_driven_cavity_2d", resolution=res, model=model)
+    L, U = scene.info["L"], scene.info["U"]
+    if abs(scene.info["Re"] - 100.0) > 1e-9:
+        raise ws.ConfigError("lid_driven_cavity: Ghia's tables here are for Re = 100")
+    gu, gv = GHIA_RE100_U[1:-1], GHIA_RE100_V[1:-1]
+    pu = np.stack([np.full(len(gu), 0.5 * L), gu[:, 0] * L], axis=1)
+    pv = np.stack([gv[:, 0] * L, np.full(len(gv), 0.5 * L)], axis=1)
+    h = scene.smoothing_length()
+    sim = ws.Simulation(scene, device=device, quiet=True)
+    sim.blow_up = None
+    us, vs, n_avg = [], [], 20
+    try:
+        sim.run(t_end=0.5 * tend, output_every=0.5 * tend / 10)
+        for k in range(1, n_avg + 1):
+            sim.run(t_end=0.5 * tend * (1.0 + k / n_avg))
+            snap = sim.snapshot()
+            f = snap["kind"] == 0
+            x = snap["x"][f][:, :2].astype(np.float64)
+            us.append(analysis.mls_probe(x, snap["v"][f][:, 0], pu, h))
+            vs.append(analysis.mls_probe(x, snap["v"][f][:, 1], pv, h))
+    except ws.SimulationBlowUp as e:
+        sim.blow_up = " ".join(str(e).splitlines()[:2])
+    u = np.mean(us, axis=0) if us else np.full(len(gu), np.nan)
+    v = np.mean(vs, axis=0) if vs else np.full(len(gv), np.nan)
+    eu = np.abs(u - gu[:, 1] * U) / U
+    ev = np.abs(v - gv[:, 1] * U) / U
+    chk = Check()
+    chk("max |u - u_Ghia| / U on x = L/2", float(np.max(eu)), "<", u_tol)
+    chk("max |v - v_Ghia| / U on y = L/2", float(np.max(ev)), "<", v_tol)
+    metrics = {"resolution": res, "t_end": tend, "u_max_error": float(np.max(eu)), "v_max_error": float(np.max(ev)),
+               "u_mean_error": float(np.mean(eu)), "v_mean_error": float(np.mean(ev)),
+               "u_centreline": u.tolist(), "v_centreline": v.tolist(),
+               "u_min": float(np.min(u) / U), "v_min": float(np.min(v) / U), "v_max": float(np.max(v) / U)}
+    return _result("lid_driven_cavity", chk, metrics, t0, sim)
 
 
 # ---------------------------------------------------------------------------------------------- Rayleigh-Taylor §10.5

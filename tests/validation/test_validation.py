@@ -42,6 +42,11 @@ def test_standing_wave_quick(device):
     _assert(V.standing_wave(device, quick=True))
 
 
+def test_lid_driven_cavity_quick(device):
+    """Re = 100 lid-driven cavity at L/30 against Ghia et al. 1982's centreline tables."""
+    _assert(V.lid_driven_cavity(device, quick=True))
+
+
 def test_rotating_patch_quick(device):
     _assert(V.rotating_patch(device, quick=True))
 
@@ -99,6 +104,11 @@ def test_rotating_patch_plain_fails_full(device):
 @pytest.mark.slow
 def test_couette_full(device):
     _assert(V.couette(device))
+
+
+@pytest.mark.slow
+def test_lid_driven_cavity_full(device):
+    _assert(V.lid_driven_cavity(device))
 
 
 @pytest.mark.slow

@@ -1,0 +1,62 @@
+"""Lid-driven square cavity (Ghia, Ghia & Shin 1982): fluid at rest in a closed square box of side L whose top wall
+(the lid) slides at U from t = 0; Re = U L / nu.  The lid is `Scene.add_wall_box(..., faces=["+y"], velocity=(U, 0))`
+spanning the side walls' tops (a lid that stops at the corners leaves a jump of the wall velocity next to the corner
+fluid, whose suction pulls it into the lid: blow-up at t = 0.1 s); the other walls are at rest, all no-slip.  The
+steady centreline velocities are compared with Ghia's tables at Re = 100 (warp_sph.reference).
+resolution = particles across the cavity."""
+import math
+
+import numpy as np
+
+import warp_sph as ws
+from warp_sph.analysis import mls_probe
+from warp_sph.reference import GHIA_RE100_U, GHIA_RE100_V
+
+DESCRIPTION = ("2D lid-driven cavity, L = 1 m, lid U = 1 m/s, Re = 100 (Ghia 1982 centrelines); "
+               "resolution = particles across")
+DEFAULT_RESOLUTION = 50
+T_END = 20.0
+OUTPUT_EVERY = 1.0
+
+
+def build(resolution=None, model_overrides=None, L=1.0, U=1.0, Re=100.0, rho0=1000.0):
+    n = int(resolution or DEFAULT_RESOLUTION)
+    dx = L / n
+    nu = U * L / Re
+    # Morris operator (laminar, as poiseuille_2d and couette_2d).  With eq. (4) the corner fluid under the ends of
+    # the lid, where the wall velocity jumps, is pulled along r_ij into the walls (blow-up at L/60, RESULTS.md
+    # session 20); the Morris form acts along u_ij only.  Enclosed flow: the wall pressure may go negative.
+    kw = dict(rho0=rho0, c0=10.0 * U, mu=rho0 * nu, U_max=U, free_surface=False, wall_pressure_min=None,
+              viscous_operator="morris")
+    kw.update(model_overrides or {})
+    model = ws.Model(**kw)
+    scene = ws.Scene(dim=2, dx=dx, model=model, name="lid_driven_cavity_2d")
+    scene.add_fluid_box((0.0, 0.0), (L, L))
+    scene.add_wall_box((0.0, 0.0), (L, L), slip="no-slip", faces=["-x", "+x", "-y"])
+    w = math.ceil(2.0 * scene.smoothing_length() / dx - 1e-9) * dx  # the side walls' thickness: the lid spans it
+    scene.add_wall_box((-w, 0.0), (L + w, L), slip="no-slip", faces=["+y"], velocity=(U, 0.0))
+    scene.info = {"L": L, "U": U, "Re": Re, "nu": nu}
+    h = scene.smoothing_length()
+    # Ghia's interior points (the wall values 0 and 1 are the boundary conditions, not results)
+    yu, uref = GHIA_RE100_U[1:-1, 0] * L, GHIA_RE100_U[1:-1, 1] * U
+    xv, vref = GHIA_RE100_V[1:-1, 0] * L, GHIA_RE100_V[1:-1, 1] * U
+    probes_u = np.stack([np.full_like(yu, 0.5 * L), yu], axis=1)
+    probes_v = np.stack([xv, np.full_like(xv, 0.5 * L)], axis=1)
+
+    def metrics(snap):
+        f = snap["kind"] == 0
+        x = snap["x"][f][:, :2].astype(np.float64)
+        v = snap["v"][f][:, :2].astype(np.float64)
+        u_c = mls_probe(x, v[:, 0], probes_u, h)
+        v_c = mls_probe(x, v[:, 1], probes_v, h)
+        out = {"centreline_u_max_error_over_U": float(np.max(np.abs(u_c - uref)) / U),
+               "centreline_v_max_error_over_U": float(np.max(np.abs(v_c - vref)) / U),
+               "u_min_over_U": float(np.min(u_c) / U), "v_min_over_U": float(np.min(v_c) / U),
+               "v_max_over_U": float(np.max(v_c) / U)}
+        if abs(Re - 100.0) > 1e-9:  # Ghia's tables here are for Re = 100 only
+            out = {k: v for k, v in out.items() if "error" not in k}
+        return out
+
+    scene.metrics = metrics
+    scene.metrics_any_order = True
+    return scene
