@@ -699,7 +699,10 @@ def build_passes(cfg: PassConfig):
                                         mu_t_ij = harmonic_mean(mu_t_i, mu_t_j)
                                 if not fluid_j:
                                     uv = no_slip_wall_velocity(ui, uj, v_ext[j], wall_mirror[j], x_ji, prm.dx)
-                                if wp.static(MORRIS):
+                                # fluid-wall pairs take the Morris form, for which the wall velocity above is built:
+                                # with eq. (4) a no-slip plate goes unstable (Couette 457 U) and fluid under a lid's
+                                # end is pulled along r_ij into the wall (RESULTS.md session 20)
+                                if wp.static(MORRIS) or not fluid_j:
                                     force += viscous_morris(mu_ij + mu_t_ij, uv - ui, x_ji, r2, gW, V_j)
                                 else:
                                     force += viscous_smagorinsky(prm.K_visc, mu_ij, mu_t_ij, uv - ui, x_ji, r2, gW, V_j)

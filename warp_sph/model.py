@@ -83,7 +83,8 @@ class Model:
     delta_length_dx: Optional[float] = None
     delta_cap: Optional[float] = 0.1
     # viscous operator: "delta_sph" = eq. (4), K (mu + mu^T) pi_ij grad W (angular-momentum conserving);
-    # "morris" = Morris 1997 Laplacian (exact on a lattice; eq. 4 is 4% weak at h = 2 dx for a unidirectional shear)
+    # "morris" = Morris 1997 Laplacian (exact on a lattice; eq. 4 is 4% weak at h = 2 dx for a unidirectional shear).
+    # Either way the fluid-wall pairs of no-slip walls take the Morris form (their extrapolated velocity is built for it)
     viscous_operator: str = "delta_sph"
     # pressure (eq. 5)
     tensile_switch: bool = True

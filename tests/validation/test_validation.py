@@ -37,6 +37,12 @@ def test_couette_quick(device):
     _assert(V.couette(device, quick=True))
 
 
+def test_couette_with_the_default_viscous_operator_quick(device):
+    """No-slip plates with eq. (4) between fluid particles (the model default): the fluid-wall pairs take the Morris
+    form of the extrapolated wall velocity, without which this flow went unstable (transient error 457 U)."""
+    _assert(V.couette(device, quick=True, model={"viscous_operator": "delta_sph"}))
+
+
 def test_standing_wave_quick(device):
     """Free-surface gravity wave: period within 3% of linear theory, amplitude kept over 2.5 periods."""
     _assert(V.standing_wave(device, quick=True))
