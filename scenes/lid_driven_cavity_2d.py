@@ -23,11 +23,9 @@ def build(resolution=None, model_overrides=None, L=1.0, U=1.0, Re=100.0, rho0=10
     n = int(resolution or DEFAULT_RESOLUTION)
     dx = L / n
     nu = U * L / Re
-    # Morris operator (laminar, as poiseuille_2d and couette_2d).  With eq. (4) the corner fluid under the ends of
-    # the lid, where the wall velocity jumps, is pulled along r_ij into the walls (blow-up at L/60, RESULTS.md
-    # session 20); the Morris form acts along u_ij only.  Enclosed flow: the wall pressure may go negative.
-    kw = dict(rho0=rho0, c0=10.0 * U, mu=rho0 * nu, U_max=U, free_surface=False, wall_pressure_min=None,
-              viscous_operator="morris")
+    # the model's viscous operator (eq. 4; the fluid-wall pairs take the Morris form).  Enclosed flow: the wall
+    # pressure may go negative.
+    kw = dict(rho0=rho0, c0=10.0 * U, mu=rho0 * nu, U_max=U, free_surface=False, wall_pressure_min=None)
     kw.update(model_overrides or {})
     model = ws.Model(**kw)
     scene = ws.Scene(dim=2, dx=dx, model=model, name="lid_driven_cavity_2d")
