@@ -61,6 +61,7 @@ from .terms import (
     viscous_smagorinsky,
     viscous_morris,
     no_slip_wall_velocity,
+    wall_normal_velocity,
 )
 
 DIFFUSION_NONE = 0
@@ -628,8 +629,11 @@ def build_passes(cfg: PassConfig):
                         if wp.static(PST):
                             if fluid_j:
                                 duj = du[j]
-                        # C1 advection
-                        drho += continuity_advection(rho_i, uj - ui, duj - dui, gW, V_j)
+                        # C1 advection (walls: the normal part of their velocity)
+                        uc = uj
+                        if not fluid_j:
+                            uc = wall_normal_velocity(uj, wall_mirror[j])
+                        drho += continuity_advection(rho_i, uc - ui, duj - dui, gW, V_j)
                         # C2, M2, M3 run over the phase and the walls (du_w = 0), so that near a wall they
                         # pair with the wall part of C1 (spec §1.2: "optionally + B", as [TP] does)
                         if wp.static(SHIFT_TERMS):

@@ -202,6 +202,19 @@ def adami_wall_pressure_term(p_f: float, rho_f: float, x_wf: wp.vec3, g_minus_a:
 
 
 @wp.func
+def wall_normal_velocity(u_wall: wp.vec3, mirror: wp.vec3):
+    # the part of a wall's velocity that moves its surface: the normal one (mirror = offset to the image through
+    # the surface; none known: all of it).  A sliding wall neither compresses nor expands the fluid beside it, so
+    # continuity (C1) takes this part; with the tangential one, a lid's edge would be a spurious source or sink.
+    out = u_wall
+    lm = wp.length(mirror)
+    if lm > 0.0:
+        nw = mirror / lm
+        out = nw * wp.dot(u_wall, nw)
+    return out
+
+
+@wp.func
 def no_slip_wall_velocity(u_i: wp.vec3, u_wall: wp.vec3, u_adami: wp.vec3, mirror: wp.vec3, x_ji: wp.vec3, dx: float):
     # velocity a no-slip wall particle w shows fluid particle i in the viscous term.  With a known wall surface
     # (mirror = offset from w to its image through the surface, |mirror| = 2 d_w): linear extrapolation through the

@@ -1,7 +1,7 @@
 """Lid-driven square cavity (Ghia, Ghia & Shin 1982): fluid at rest in a closed square box of side L whose top wall
 (the lid) slides at U from t = 0; Re = U L / nu.  The lid is `Scene.add_wall_box(..., faces=["+y"], velocity=(U, 0))`
-spanning the side walls' tops (a lid that stops at the corners leaves a jump of the wall velocity next to the corner
-fluid, whose suction pulls it into the lid: blow-up at t = 0.1 s); the other walls are at rest, all no-slip.  The
+spanning the side walls' tops, as in PySPH's cavity (a lid that stops at the corners runs too, tests/stability); the
+other walls are at rest, all no-slip.  The
 steady centreline velocities are compared with Ghia's tables at Re = 100 (warp_sph.reference).
 resolution = particles across the cavity."""
 import math

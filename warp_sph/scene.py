@@ -206,9 +206,8 @@ class Scene:
         faces: "tank" (every face but the top, i.e. the one against gravity), "all", or a list such as ["-y", "+y"].
         slip: "free" or "no-slip".  Faces along periodic axes are skipped.
         velocity: None (at rest), a vector or f(X) -> V: the prescribed velocity of these wall particles (a moving
-        plate or lid; call once per face for walls that move differently).  A sliding lid should span the corners
-        (widen its box by the wall thickness, as scenes/lid_driven_cavity_2d.py does): where the wall velocity jumps
-        next to the fluid, the continuity sum sees a spurious divergence and the corner fluid is sucked into the lid.
+        plate or lid; call once per face for walls that move differently).  Continuity takes the wall-normal part of
+        it (a sliding wall neither compresses nor expands the fluid), the viscous term all of it.
         """
         lo = _vec(lo, self.dim, "add_wall_box lo")
         hi = _vec(hi, self.dim, "add_wall_box hi")
