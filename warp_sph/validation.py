@@ -263,7 +263,7 @@ def lid_driven_cavity(device="cpu", quick=False, model=None, resolution=None, t_
     weakly compressible flow keeps an acoustic flicker of ~0.005 U), within u_tol and v_tol of U at every point."""
     res = resolution or (30 if quick else 60)
     tend = t_end or (12.0 if quick else 20.0)
-    # limits: quick L/30 0.08 / 0.04 (measured 0.062 / 0.018), full L/60 0.04 / 0.02 (measured 0.031 / 0.011;
+    # limits: quick L/30 0.08 / 0.04 (measured 0.062 / 0.018), full L/60 0.04 / 0.02 (measured 0.036 / 0.012;
     # RESULTS.md session 20).  A lid that does not drive the flow misses by 0.84 U.
     u_tol = u_tol or (0.08 if quick else 0.04)
     v_tol = v_tol or (0.04 if quick else 0.02)
