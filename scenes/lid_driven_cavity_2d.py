@@ -1,8 +1,8 @@
 """Lid-driven square cavity (Ghia, Ghia & Shin 1982): fluid at rest in a closed square box of side L whose top wall
 (the lid) slides at U from t = 0; Re = U L / nu.  The lid is `Scene.add_wall_box(..., faces=["+y"], velocity=(U, 0))`
 spanning the side walls' tops, as in PySPH's cavity (a lid that stops at the corners runs too, tests/stability); the
-other walls are at rest, all no-slip.  The
-steady centreline velocities are compared with Ghia's tables at Re = 100 (warp_sph.reference).
+other walls are at rest, all no-slip.  The steady centreline velocities are compared with Ghia's tables at Re = 100
+(warp_sph.reference).
 resolution = particles across the cavity."""
 import math
 
@@ -10,7 +10,7 @@ import numpy as np
 
 import warp_sph as ws
 from warp_sph.analysis import mls_probe
-from warp_sph.reference import GHIA_RE100_U, GHIA_RE100_V
+from warp_sph.reference import ghia_re100_centrelines
 
 DESCRIPTION = ("2D lid-driven cavity, L = 1 m, lid U = 1 m/s, Re = 100 (Ghia 1982 centrelines); "
                "resolution = particles across")
@@ -35,11 +35,7 @@ def build(resolution=None, model_overrides=None, L=1.0, U=1.0, Re=100.0, rho0=10
     scene.add_wall_box((-w, 0.0), (L + w, L), slip="no-slip", faces=["+y"], velocity=(U, 0.0))
     scene.info = {"L": L, "U": U, "Re": Re, "nu": nu}
     h = scene.smoothing_length()
-    # Ghia's interior points (the wall values 0 and 1 are the boundary conditions, not results)
-    yu, uref = GHIA_RE100_U[1:-1, 0] * L, GHIA_RE100_U[1:-1, 1] * U
-    xv, vref = GHIA_RE100_V[1:-1, 0] * L, GHIA_RE100_V[1:-1, 1] * U
-    probes_u = np.stack([np.full_like(yu, 0.5 * L), yu], axis=1)
-    probes_v = np.stack([xv, np.full_like(xv, 0.5 * L)], axis=1)
+    probes_u, uref, probes_v, vref = ghia_re100_centrelines(L, U)
 
     def metrics(snap):
         f = snap["kind"] == 0

@@ -91,3 +91,12 @@ GHIA_RE100_V = np.array([(0.0000, 0.00000), (0.0625, 0.09233), (0.0703, 0.10091)
                          (0.5000, 0.05454), (0.8047, -0.24533), (0.8594, -0.22445), (0.9063, -0.16914),
                          (0.9453, -0.10313), (0.9531, -0.08864), (0.9609, -0.07391), (0.9688, -0.05906),
                          (1.0000, 0.00000)])
+
+
+def ghia_re100_centrelines(L=1.0, U=1.0):
+    """Ghia's interior points of a cavity of side L with lid speed U (the wall values 0 and U are the boundary
+    conditions, not results): (probes on x = L/2 (M, 2), u there, probes on y = L/2 (K, 2), v there)."""
+    yu, xv = GHIA_RE100_U[1:-1, 0] * L, GHIA_RE100_V[1:-1, 0] * L
+    probes_u = np.stack([np.full_like(yu, 0.5 * L), yu], axis=1)
+    probes_v = np.stack([xv, np.full_like(xv, 0.5 * L)], axis=1)
+    return probes_u, GHIA_RE100_U[1:-1, 1] * U, probes_v, GHIA_RE100_V[1:-1, 1] * U

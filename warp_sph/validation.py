@@ -13,7 +13,7 @@ import numpy as np
 
 import warp_sph as ws
 from warp_sph import analysis
-from warp_sph.reference import GHIA_RE100_U, GHIA_RE100_V, DAM_BREAK_KO, DAM_BREAK_MM_225, DAM_BREAK_MM_1125
+from warp_sph.reference import ghia_re100_centrelines, DAM_BREAK_KO, DAM_BREAK_MM_225, DAM_BREAK_MM_1125
 
 CASES = ("hydrostatic", "taylor_green", "dam_break", "rotating_patch", "poiseuille", "rayleigh_taylor", "couette",
          "standing_wave", "lid_driven_cavity")
@@ -269,12 +269,8 @@ def lid_driven_cavity(device="cpu", quick=False, model=None, resolution=None, t_
     v_tol = v_tol or (0.04 if quick else 0.02)
     t0 = time.perf_counter()
     scene = ws.scenes.load("lid_driven_cavity_2d", resolution=res, model=model)
-    L, U = scene.info["L"], scene.info["U"]
-    if abs(scene.info["Re"] - 100.0) > 1e-9:
-        raise ws.ConfigError("lid_driven_cavity: Ghia's tables here are for Re = 100")
-    gu, gv = GHIA_RE100_U[1:-1], GHIA_RE100_V[1:-1]
-    pu = np.stack([np.full(len(gu), 0.5 * L), gu[:, 0] * L], axis=1)
-    pv = np.stack([gv[:, 0] * L, np.full(len(gv), 0.5 * L)], axis=1)
+    U = scene.info["U"]
+    pu, uref, pv, vref = ghia_re100_centrelines(scene.info["L"], U)  # the scene's default Re = 100
     h = scene.smoothing_length()
     sim = ws.Simulation(scene, device=device, quiet=True)
     sim.blow_up = None
@@ -290,10 +286,10 @@ def lid_driven_cavity(device="cpu", quick=False, model=None, resolution=None, t_
             vs.append(analysis.mls_probe(x, snap["v"][f][:, 1], pv, h))
     except ws.SimulationBlowUp as e:
         sim.blow_up = " ".join(str(e).splitlines()[:2])
-    u = np.mean(us, axis=0) if us else np.full(len(gu), np.nan)
-    v = np.mean(vs, axis=0) if vs else np.full(len(gv), np.nan)
-    eu = np.abs(u - gu[:, 1] * U) / U
-    ev = np.abs(v - gv[:, 1] * U) / U
+    u = np.mean(us, axis=0) if us else np.full(len(uref), np.nan)
+    v = np.mean(vs, axis=0) if vs else np.full(len(vref), np.nan)
+    eu = np.abs(u - uref) / U
+    ev = np.abs(v - vref) / U
     chk = Check()
     chk("max |u - u_Ghia| / U on x = L/2", float(np.max(eu)), "<", u_tol)
     chk("max |v - v_Ghia| / U on y = L/2", float(np.max(ev)), "<", v_tol)
