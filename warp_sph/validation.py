@@ -301,7 +301,10 @@ def lid_driven_cavity(device="cpu", quick=False, model=None, resolution=None, t_
     first-order MLS at Ghia's points and averaged over the second half of the run (the weakly compressible flow keeps
     an acoustic flicker of ~0.005 U), within u_tol and v_tol of U at every point (Re = 400: but the one Table II point
     at odds with its neighbours, reference.ghia_v_at_odds, whose error is reported)."""
-    Re = float(Re)
+    try:
+        Re = float(Re)
+    except (TypeError, ValueError):
+        raise ws.ConfigError(f"lid_driven_cavity Re must be 100, 400 or 1000, got {Re!r}") from None
     if (Re, True) not in _CAVITY_RUNS:
         raise ws.ConfigError(f"lid_driven_cavity Re must be 100, 400 or 1000 (the cases with measured limits), "
                              f"got {Re!r}")

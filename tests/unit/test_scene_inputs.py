@@ -192,6 +192,8 @@ def test_cavity_lid_choice_and_which_re_has_a_reference(device):
     from warp_sph import validation as V
     with pytest.raises(ws.ConfigError, match=r"lid_driven_cavity Re must be 100, 400 or 1000"):
         V.lid_driven_cavity(device, quick=True, Re=250.0)
+    with pytest.raises(ws.ConfigError, match=r"lid_driven_cavity Re must be 100, 400 or 1000, got 'fast'"):
+        V.lid_driven_cavity(device, quick=True, Re="fast")
     for Re, has_error in ((400.0, True), (1000.0, True), (250.0, False)):
         for lid in ("span", "short"):
             s = ws.scenes.load("lid_driven_cavity_2d", resolution=10, Re=Re, lid=lid)
