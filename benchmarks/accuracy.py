@@ -58,6 +58,9 @@ ERROR_NAMES = {
     "dam_break": "RMS(Z - Z_MartinMoyce 2.25in) over 0.85 < T < 3",
     "rayleigh_taylor": "|sigma / sigma_viscous theory - 1| (linear, a0 = 0.005 L)",
 }
+# cases whose experimental reference the scheme does not converge to (the dam-break front runs ahead of Martin &
+# Moyce, the more so the finer the run): a second chart compares each run with the finest `default` run instead
+SELF_CONVERGENCE = {"dam_break": ("Z_band", "RMS(Z - Z of the finest default run) over 0.85 < T < 3")}
 SCENES = {"taylor_green": "taylor_green_2d", "hydrostatic": "hydrostatic_2d", "dam_break": "dam_break_2d"}
 # cases whose validation builds its scene with parameters of its own (the kernels depend on them: periodic images)
 SCENE_BUILDERS = {"rayleigh_taylor": V.rayleigh_taylor_linear_scene}
@@ -76,7 +79,8 @@ def run_point(case, variant, res, length, device):
     elif case == "dam_break":
         r = V.dam_break(device, resolution=res, model=model)
         err = r["metrics"]["rms_vs_mm225"]
-        extra = {"max_outside_band": r["metrics"]["max_outside_band"]}
+        m = r["metrics"]
+        extra = {"max_outside_band": m["max_outside_band"], "Z_band": np.interp(m["T_band"], m["T"], m["Z"]).tolist()}
     elif case == "rayleigh_taylor":
         r = V.rayleigh_taylor_linear(device, resolution=res, t_end=length, model=model)
         err = abs(r["metrics"]["sigma"] / r["metrics"]["sigma_theory"] - 1.0)
@@ -165,7 +169,41 @@ def _store_case(out, case, ladder, length, pts, out_dir, mode, device_name):
          "pareto": [[pts[i]["variant"], pts[i]["resolution"]] for i in front]}
     names = [v for v in VARIANTS if any(p["variant"] == v for p in pts)]
     c["charts"] = write_charts(case, c, names, out_dir, mode, device_name)
+    if case in SELF_CONVERGENCE:
+        c["charts"] += write_self_convergence(case, c, names, out_dir, mode, device_name)
     out["cases"][case] = c
+
+
+def self_convergence_errors(points, key):
+    """RMS difference of each point's curve `key` from that of the finest `default` run (the finest run of any
+    variant without one); the reference run itself gets None. Returns (errors, (variant, resolution) of the reference)."""
+    have = [p for p in points if p.get(key) is not None]
+    if not have:
+        return [None] * len(points), None
+    pool = [p for p in have if p["variant"] == "default"] or have
+    ref = max(pool, key=lambda p: p["resolution"])
+    z0 = np.asarray(ref[key], dtype=float)
+    errs = [None if (p is ref or p.get(key) is None) else float(np.sqrt(np.mean((np.asarray(p[key]) - z0) ** 2)))
+            for p in points]
+    return errs, (ref["variant"], ref["resolution"])
+
+
+def write_self_convergence(case, data, variants, out_dir, mode, device_name):
+    key, label = SELF_CONVERGENCE[case]
+    errs, ref = self_convergence_errors(data["points"], key)
+    if ref is None:
+        return []
+    for p, e in zip(data["points"], errs):
+        p["self_convergence_error"] = e
+    data["self_convergence"] = {"error": label, "reference": list(ref)}
+    nan = float("nan")
+    series = [{"label": v, "points": [(p["wall_seconds"], nan if e is None else e, p["resolution"])
+                                      for p, e in zip(data["points"], errs) if p["variant"] == v]} for v in variants]
+    base = os.path.join(out_dir, f"accuracy_{mode}_{case}_self")
+    title = f"{case.replace('_', '-')}: self-convergence vs wall time ({mode}, {device_name})"
+    note = f"reference: {ref[0]} at {ref[1]}\npoints: resolution"
+    loglog_chart(series, title, "wall time of the run [s]", label, base + ".png", base + ".svg", note=note)
+    return [os.path.basename(base + ".png"), os.path.basename(base + ".svg")]
 
 
 def write_charts(case, data, variants, out_dir, mode, device_name):
@@ -254,8 +292,11 @@ def replot(path):
     data = json.load(open(path))
     for case, c in data["cases"].items():
         c["error"] = ERROR_NAMES.get(case, c["error"])
-        write_charts(case, c, list(data["variants"]), os.path.dirname(os.path.abspath(path)), data["mode"],
-                     data["device_name"])
+        names = [v for v in data["variants"] if any(p["variant"] == v for p in c["points"])]
+        d = os.path.dirname(os.path.abspath(path))
+        write_charts(case, c, names, d, data["mode"], data["device_name"])
+        if case in SELF_CONVERGENCE:
+            write_self_convergence(case, c, names, d, data["mode"], data["device_name"])
 
 
 def main(argv=None):

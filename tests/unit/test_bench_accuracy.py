@@ -40,7 +40,7 @@ def test_bench_accuracy_tiny(tmp_path, device):
             dom = [q for q in pts if q["wall_seconds"] <= p["wall_seconds"] and q["error"] <= p["error"] and q is not p
                    and (q["wall_seconds"] < p["wall_seconds"] or q["error"] < p["error"])]
             assert bool(dom) != p["pareto"], (p, dom)
-        png, svg = (os.path.join(out, f) for f in c["charts"])
+        png, svg = (os.path.join(out, f) for f in c["charts"][:2])
         img = read_png(png)
         assert img.shape[0] > 300 and img.shape[1] > 600
         text = open(svg).read()
@@ -48,6 +48,29 @@ def test_bench_accuracy_tiny(tmp_path, device):
             assert f'<g class="series" data-label="{v}">' in text
         assert text.count("<circle") >= len(pts) and 'class="pareto"' in text
         assert not any(math.isnan(p["error"]) for p in pts)
+    # the dam break's second chart: each run against the finest default run (here the one default run at 8)
+    db = data["cases"]["dam_break"]
+    assert db["self_convergence"]["reference"] == ["default", 8] and len(db["charts"]) == 4
+    for p in db["points"]:
+        e = p["self_convergence_error"]
+        assert (e is None) if p["variant"] == "default" else (0.0 < e < 1.0), p
+    assert os.path.exists(os.path.join(out, "accuracy_tiny_dam_break_self.svg"))
+
+
+def test_self_convergence_errors_by_hand():
+    import importlib.util
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks", "accuracy.py")
+    spec = importlib.util.spec_from_file_location("acc_for_test", path)
+    acc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(acc)
+    pts = [{"variant": "default", "resolution": 10, "Z": [1.0, 2.0]}, {"variant": "default", "resolution": 20, "Z": [1.0, 1.0]},
+           {"variant": "rk2", "resolution": 40, "Z": [4.0, 5.0]}, {"variant": "rk2", "resolution": 20, "Z": None}]
+    errs, ref = acc.self_convergence_errors(pts, "Z")
+    assert ref == ("default", 20)  # the finest default run, not the finer rk2 one
+    assert errs[1] is None and errs[3] is None
+    assert math.isclose(errs[0], math.sqrt(0.5)) and math.isclose(errs[2], math.sqrt(12.5))  # RMS of (3, 4)
+    errs, ref = acc.self_convergence_errors([p for p in pts if p["variant"] == "rk2"], "Z")
+    assert ref == ("rk2", 40) and errs == [None, None]
 
 
 def test_bench_accuracy_bad_names(tmp_path, capsys):
