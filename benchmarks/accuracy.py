@@ -55,12 +55,15 @@ LADDERS = {
 ERROR_NAMES = {
     "taylor_green": "|max|u| / exact - 1| at t_end",
     "hydrostatic": "|p_bottom / (rho g H) - 1|",
-    "dam_break": "RMS(Z - Z_MartinMoyce 2.25in) over 0.85 < T < 3",
+    "dam_break": "RMS(Z - Z_MartinMoyce 2.25in), T = 0.85 to 3",
     "rayleigh_taylor": "|sigma / sigma_viscous theory - 1| (linear, a0 = 0.005 L)",
 }
 # cases whose experimental reference the scheme does not converge to (the dam-break front runs ahead of Martin &
 # Moyce, the more so the finer the run): a second chart compares each run with the finest `default` run instead
-SELF_CONVERGENCE = {"dam_break": ("Z_band", "RMS(Z - Z of the finest default run) over 0.85 < T < 3")}
+SELF_CONVERGENCE = {"dam_break": ("Z_band", "RMS(Z - Z of the finest default run), T = 0.85 to 3")}
+# a second error against the exact solution, where the first one is signed and may pass through zero (the TG decay
+# error does, between resolutions): a chart of it beside the first
+SECOND_ERROR = {"taylor_green": ("l1_velocity_error", "L1 |u - u_exact| / U at t_end")}
 SCENES = {"taylor_green": "taylor_green_2d", "hydrostatic": "hydrostatic_2d", "dam_break": "dam_break_2d"}
 # cases whose validation builds its scene with parameters of its own (the kernels depend on them: periodic images)
 SCENE_BUILDERS = {"rayleigh_taylor": V.rayleigh_taylor_linear_scene}
@@ -169,9 +172,30 @@ def _store_case(out, case, ladder, length, pts, out_dir, mode, device_name):
          "pareto": [[pts[i]["variant"], pts[i]["resolution"]] for i in front]}
     names = [v for v in VARIANTS if any(p["variant"] == v for p in pts)]
     c["charts"] = write_charts(case, c, names, out_dir, mode, device_name)
-    if case in SELF_CONVERGENCE:
-        c["charts"] += write_self_convergence(case, c, names, out_dir, mode, device_name)
+    c["charts"] += write_extra_charts(case, c, names, out_dir, mode, device_name)
     out["cases"][case] = c
+
+
+def write_extra_charts(case, data, variants, out_dir, mode, device_name):
+    """The second charts of SELF_CONVERGENCE and SECOND_ERROR cases (file names)."""
+    files = []
+    if case in SELF_CONVERGENCE:
+        files += write_self_convergence(case, data, variants, out_dir, mode, device_name)
+    if case in SECOND_ERROR:
+        key, label = SECOND_ERROR[case]
+        files += _error_chart(data["points"], [p.get(key) for p in data["points"]], variants, label,
+                              os.path.join(out_dir, f"accuracy_{mode}_{case}_{key.split('_')[0]}"),
+                              f"{case.replace('_', '-')}: {key.split('_')[0]} error vs wall time ({mode}, {device_name})",
+                              "points: resolution\nwall: time stepping only")
+    return files
+
+
+def _error_chart(points, errs, variants, label, base, title, note):
+    nan = float("nan")
+    series = [{"label": v, "points": [(p["wall_seconds"], nan if e is None else e, p["resolution"])
+                                      for p, e in zip(points, errs) if p["variant"] == v]} for v in variants]
+    loglog_chart(series, title, "wall time of the run [s]", label, base + ".png", base + ".svg", note=note)
+    return [os.path.basename(base + ".png"), os.path.basename(base + ".svg")]
 
 
 def self_convergence_errors(points, key):
@@ -196,25 +220,16 @@ def write_self_convergence(case, data, variants, out_dir, mode, device_name):
     for p, e in zip(data["points"], errs):
         p["self_convergence_error"] = e
     data["self_convergence"] = {"error": label, "reference": list(ref)}
-    nan = float("nan")
-    series = [{"label": v, "points": [(p["wall_seconds"], nan if e is None else e, p["resolution"])
-                                      for p, e in zip(data["points"], errs) if p["variant"] == v]} for v in variants]
-    base = os.path.join(out_dir, f"accuracy_{mode}_{case}_self")
-    title = f"{case.replace('_', '-')}: self-convergence vs wall time ({mode}, {device_name})"
-    note = f"reference: {ref[0]} at {ref[1]}\npoints: resolution"
-    loglog_chart(series, title, "wall time of the run [s]", label, base + ".png", base + ".svg", note=note)
-    return [os.path.basename(base + ".png"), os.path.basename(base + ".svg")]
+    return _error_chart(data["points"], errs, variants, label, os.path.join(out_dir, f"accuracy_{mode}_{case}_self"),
+                        f"{case.replace('_', '-')}: self-convergence vs wall time ({mode}, {device_name})",
+                        f"reference: {ref[0]} at {ref[1]}\npoints: resolution")
 
 
 def write_charts(case, data, variants, out_dir, mode, device_name):
-    nan = float("nan")
-    series = [{"label": v, "points": [(p["wall_seconds"], nan if p["error"] is None else p["error"], p["resolution"])
-                                      for p in data["points"] if p["variant"] == v]} for v in variants]
-    base = os.path.join(out_dir, f"accuracy_{mode}_{case}")
-    title = f"{case.replace('_', '-')}: error vs wall time ({mode}, {device_name})"
-    note = "points: resolution\nwall: time stepping only"
-    loglog_chart(series, title, "wall time of the run [s]", data["error"], base + ".png", base + ".svg", note=note)
-    return [os.path.basename(base + ".png"), os.path.basename(base + ".svg")]
+    return _error_chart(data["points"], [p["error"] for p in data["points"]], variants, data["error"],
+                        os.path.join(out_dir, f"accuracy_{mode}_{case}"),
+                        f"{case.replace('_', '-')}: error vs wall time ({mode}, {device_name})",
+                        "points: resolution\nwall: time stepping only")
 
 
 def _clean(o):
@@ -294,9 +309,9 @@ def replot(path):
         c["error"] = ERROR_NAMES.get(case, c["error"])
         names = [v for v in data["variants"] if any(p["variant"] == v for p in c["points"])]
         d = os.path.dirname(os.path.abspath(path))
-        write_charts(case, c, names, d, data["mode"], data["device_name"])
-        if case in SELF_CONVERGENCE:
-            write_self_convergence(case, c, names, d, data["mode"], data["device_name"])
+        c["charts"] = (write_charts(case, c, names, d, data["mode"], data["device_name"])
+                       + write_extra_charts(case, c, names, d, data["mode"], data["device_name"]))
+    atomic_write_json(path, _clean(data))  # the file's chart lists follow what was drawn
 
 
 def main(argv=None):

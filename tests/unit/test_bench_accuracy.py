@@ -55,14 +55,33 @@ def test_bench_accuracy_tiny(tmp_path, device):
         e = p["self_convergence_error"]
         assert (e is None) if p["variant"] == "default" else (0.0 < e < 1.0), p
     assert os.path.exists(os.path.join(out, "accuracy_tiny_dam_break_self.svg"))
+    # Taylor-Green's second error (L1 against the exact field) has a chart of its own
+    tg = data["cases"]["taylor_green"]
+    assert tg["charts"][2:] == ["accuracy_tiny_taylor_green_l1.png", "accuracy_tiny_taylor_green_l1.svg"]
+    assert all(0.0 < p["l1_velocity_error"] < 0.2 for p in tg["points"])
+    assert open(os.path.join(out, tg["charts"][3])).read().count("<circle") >= len(tg["points"])
+    # --replot redraws every chart from the JSON alone and keeps the file's chart lists
+    for f in os.listdir(out):
+        if f.endswith((".png", ".svg")):
+            os.remove(os.path.join(out, f))
+    _accuracy_module().replot(os.path.join(out, js[0]))
+    again = json.load(open(os.path.join(out, js[0])))
+    for case, c in data["cases"].items():
+        assert again["cases"][case]["charts"] == c["charts"]
+        assert all(os.path.exists(os.path.join(out, f)) for f in c["charts"])
 
 
-def test_self_convergence_errors_by_hand():
+def _accuracy_module():
     import importlib.util
     path = os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks", "accuracy.py")
     spec = importlib.util.spec_from_file_location("acc_for_test", path)
     acc = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(acc)
+    return acc
+
+
+def test_self_convergence_errors_by_hand():
+    acc = _accuracy_module()
     pts = [{"variant": "default", "resolution": 10, "Z": [1.0, 2.0]}, {"variant": "default", "resolution": 20, "Z": [1.0, 1.0]},
            {"variant": "rk2", "resolution": 40, "Z": [4.0, 5.0]}, {"variant": "rk2", "resolution": 20, "Z": None}]
     errs, ref = acc.self_convergence_errors(pts, "Z")
