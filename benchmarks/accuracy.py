@@ -63,7 +63,7 @@ ERROR_NAMES = {
 SELF_CONVERGENCE = {"dam_break": ("Z_band", "RMS(Z - Z of the finest default run), T = 0.85 to 3")}
 # a second error against the exact solution, where the first one is signed and may pass through zero (the TG decay
 # error does, between resolutions): a chart of it beside the first
-SECOND_ERROR = {"taylor_green": ("l1_velocity_error", "L1 |u - u_exact| / U at t_end")}
+SECOND_ERROR = {"taylor_green": ("l1_velocity_error", "l1", "L1 |u - u_exact| / U at t_end")}  # key, file suffix, label
 SCENES = {"taylor_green": "taylor_green_2d", "hydrostatic": "hydrostatic_2d", "dam_break": "dam_break_2d"}
 # cases whose validation builds its scene with parameters of its own (the kernels depend on them: periodic images)
 SCENE_BUILDERS = {"rayleigh_taylor": V.rayleigh_taylor_linear_scene}
@@ -81,8 +81,8 @@ def run_point(case, variant, res, length, device):
         extra = {"ek_ratio_max": r["metrics"]["ek_ratio_max"], "surface_drift_dx": r["metrics"]["surface_drift_dx"]}
     elif case == "dam_break":
         r = V.dam_break(device, resolution=res, model=model)
-        err = r["metrics"]["rms_vs_mm225"]
         m = r["metrics"]
+        err = m["rms_vs_mm225"]
         extra = {"max_outside_band": m["max_outside_band"], "Z_band": np.interp(m["T_band"], m["T"], m["Z"]).tolist()}
     elif case == "rayleigh_taylor":
         r = V.rayleigh_taylor_linear(device, resolution=res, t_end=length, model=model)
@@ -170,10 +170,15 @@ def _store_case(out, case, ladder, length, pts, out_dir, mode, device_name):
         p["pareto"] = i in front
     c = {"error": ERROR_NAMES[case], "ladder": ladder, "length": length, "points": pts,
          "pareto": [[pts[i]["variant"], pts[i]["resolution"]] for i in front]}
-    names = [v for v in VARIANTS if any(p["variant"] == v for p in pts)]
-    c["charts"] = write_charts(case, c, names, out_dir, mode, device_name)
-    c["charts"] += write_extra_charts(case, c, names, out_dir, mode, device_name)
+    c["charts"] = draw_charts(case, c, VARIANTS, out_dir, mode, device_name)
     out["cases"][case] = c
+
+
+def draw_charts(case, data, variant_order, out_dir, mode, device_name):
+    """Every chart of a case (error vs wall time, and the second ones below); returns the file names."""
+    names = [v for v in variant_order if any(p["variant"] == v for p in data["points"])]
+    return (write_charts(case, data, names, out_dir, mode, device_name)
+            + write_extra_charts(case, data, names, out_dir, mode, device_name))
 
 
 def write_extra_charts(case, data, variants, out_dir, mode, device_name):
@@ -182,10 +187,10 @@ def write_extra_charts(case, data, variants, out_dir, mode, device_name):
     if case in SELF_CONVERGENCE:
         files += write_self_convergence(case, data, variants, out_dir, mode, device_name)
     if case in SECOND_ERROR:
-        key, label = SECOND_ERROR[case]
+        key, suffix, label = SECOND_ERROR[case]
         files += _error_chart(data["points"], [p.get(key) for p in data["points"]], variants, label,
-                              os.path.join(out_dir, f"accuracy_{mode}_{case}_{key.split('_')[0]}"),
-                              f"{case.replace('_', '-')}: {key.split('_')[0]} error vs wall time ({mode}, {device_name})",
+                              os.path.join(out_dir, f"accuracy_{mode}_{case}_{suffix}"),
+                              f"{case.replace('_', '-')}: {suffix} error vs wall time ({mode}, {device_name})",
                               "points: resolution\nwall: time stepping only")
     return files
 
@@ -307,10 +312,8 @@ def replot(path):
     data = json.load(open(path))
     for case, c in data["cases"].items():
         c["error"] = ERROR_NAMES.get(case, c["error"])
-        names = [v for v in data["variants"] if any(p["variant"] == v for p in c["points"])]
-        d = os.path.dirname(os.path.abspath(path))
-        c["charts"] = (write_charts(case, c, names, d, data["mode"], data["device_name"])
-                       + write_extra_charts(case, c, names, d, data["mode"], data["device_name"]))
+        c["charts"] = draw_charts(case, c, list(data["variants"]), os.path.dirname(os.path.abspath(path)),
+                                  data["mode"], data["device_name"])
     atomic_write_json(path, _clean(data))  # the file's chart lists follow what was drawn
 
 
