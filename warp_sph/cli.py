@@ -136,6 +136,44 @@ def split_settings(scene_name: str, settings):
     return model, params
 
 
+def performance_settings(settings):
+    """``--perf key=value`` strings as a warp_sph.Performance (None when there are none); values: true/false/none or
+    numbers, each checked by Performance itself."""
+    import dataclasses
+
+    import warp_sph as ws
+
+    if not settings:
+        return None
+    fields = [f.name for f in dataclasses.fields(ws.Performance)]
+    kw = {}
+    for item in settings:
+        key, sep, value = item.partition("=")
+        key, value = key.strip(), value.strip()
+        if not sep or not key:
+            raise _config_error(f"--perf expects key=value, got {item!r}")
+        if key not in fields:
+            close = difflib.get_close_matches(key, fields, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise _config_error(f"--perf {key}: unknown setting{hint}; warp_sph.Performance fields: {', '.join(fields)}")
+        low = value.lower()
+        if low in ("true", "on", "yes"):
+            kw[key] = True
+        elif low in ("false", "off", "no"):
+            kw[key] = False
+        elif low in ("none", "auto"):
+            kw[key] = None
+        else:
+            try:
+                kw[key] = int(value)
+            except ValueError:
+                try:
+                    kw[key] = float(value)
+                except ValueError:
+                    raise _config_error(f"--perf {key}: expected true, false, none or a number, got {value!r}") from None
+    return ws.Performance(**kw)
+
+
 def _one_line(msg) -> str:
     return " ".join(str(msg).split())
 
@@ -282,6 +320,8 @@ def _resume_command(args, out_dir, wall_limit) -> str:
         cmd += ["--wall-limit", str(args.wall_limit)]
     if args.capacity is not None:
         cmd += ["--capacity", str(args.capacity)]
+    for kv in args.perf:
+        cmd += ["--perf", kv]
     if args.usd:
         cmd += ["--usd", "--usd-format", args.usd_format, "--q", str(args.q)]
     if args.quiet:
@@ -298,6 +338,7 @@ def _run_in(args, out_dir, wall_limit) -> int:
     name = args.scene
     mod = ws.scenes.module(name)
     model_over, params = split_settings(name, args.set)
+    performance = performance_settings(args.perf)
     record = _resume_record(out_dir) if args.resume else (None, {})
     resolution = _positive("--resolution", args.resolution) if args.resolution is not None else None
     if record[0] is not None:
@@ -336,13 +377,15 @@ def _run_in(args, out_dir, wall_limit) -> int:
 
         if args.resume or wall_limit is not None:
             raise ws.ConfigError("--resume and --wall-limit are not supported under MPI yet (run on one process)")
+        if performance is not None:
+            raise ws.ConfigError("--perf is not supported under MPI yet (run on one process)")
         sim = DistributedSimulation(scene, device=device, out_dir=out_dir, quiet=args.quiet, restart=args.restart,
                                     capacity=capacity)
         root = sim.is_root
     else:
         # a restart continues with the model stored in the snapshot; --set Model fields change that model
         sim = ws.Simulation(scene, device=device, out_dir=out_dir, quiet=args.quiet, restart=args.restart,
-                            capacity=capacity, restart_model=model_over if args.restart is not None else None,
+                            capacity=capacity, performance=performance, restart_model=model_over if args.restart is not None else None,
                             overwrite=args.overwrite, resume=args.resume)
     quiet = args.quiet or not root  # under MPI rank 0 prints and writes
     ps = sim.pset
@@ -624,6 +667,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--output-every", metavar="T", help="snapshot interval [s] (default: the scene's)")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="a warp_sph.Model field or a scene parameter (repeatable)")
+    r.add_argument("--perf", action="append", default=[], metavar="KEY=VALUE",
+                   help="a speed setting, a warp_sph.Performance field (repeatable; e.g. neighbour_list=false); "
+                        "results do not depend on it beyond round-off")
     r.add_argument("--restart", metavar="SNAP.h5", help="continue from a snapshot (its time and step)")
     r.add_argument("--resume", action="store_true",
                    help="continue the run in --out from its latest snapshot or checkpoint (same scene, resolution, "

@@ -12,6 +12,7 @@ out=${OUT:-gpu_out}; mkdir -p "$out"; d=${DVDIR:-/tmp/dv_${res}_${ph}}; mkdir -p
 export PYTHONUNBUFFERED=1
 card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1); card=${card:-CPU}; dev=${DEV:-cuda}; echo "$card" > "$out/card.txt"
 sets=(); for kv in "$@"; do sets+=(--set "$kv"); done
+for kv in ${PERF:-}; do sets+=(--perf "$kv"); done  # PERF="neighbour_list=false ...": speed settings
 piece=$(ls "$d"/summary_piece_*.json 2>/dev/null | wc -l); piece=$((piece + 1))
 t0=$(date +%s)
 timeout -k 30 -s INT "$((wall + 120))" python3 -m warp_sph.cli run davinci_jet --resolution "$res" --t-end "$te" \

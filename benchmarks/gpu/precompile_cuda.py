@@ -51,10 +51,21 @@ def davinci_jobs():
 
     from warp_sph import cli
 
+    import warp_sph as ws
+
+    class CudaDefaults(ws.Simulation):  # the CPU run takes the CUDA defaults' kernels (the Verlet list, the reorder)
+        def __init__(self, *args, **kw):
+            kw["performance"] = kw.get("performance") or ws.Performance(neighbour_list=True, reorder_every=10)
+            super().__init__(*args, **kw)
+
     def job():
-        with tempfile.TemporaryDirectory() as d:
-            cli.main(["run", "davinci_jet", "--resolution", "5", "--t-end", "0.004", "--output-every", "0.002",
-                      "--out", d, "--device", "cpu", "--quiet"])
+        plain, ws.Simulation = ws.Simulation, CudaDefaults
+        try:
+            with tempfile.TemporaryDirectory() as d:
+                cli.main(["run", "davinci_jet", "--resolution", "5", "--t-end", "0.004", "--output-every", "0.002",
+                          "--out", d, "--device", "cpu", "--quiet"])
+        finally:
+            ws.Simulation = plain
 
     return [("davinci_jet res 5 (run + output)", job)]
 

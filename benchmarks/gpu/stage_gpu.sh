@@ -49,8 +49,9 @@ xz --x86 --lzma2=preset=9e,dict=512MiB -T1 -c "$tmp/x/warp/bin/warp.so" > .gpu/o
 (cd "$tmp/x" && tar -cJf "$root/.gpu/one/rest.tar.xz" --exclude=warp/bin/warp.so --exclude=warp/bin/warp-clang.so \
   --exclude=warp/tests --exclude=warp/examples .)
 # the runs' kernels, compiled here for sm_90 with the same Warp (the wheel's own warp-clang gives the CPU pass)
-# STAGE_JOBS: which runs' kernels to precompile (default "tgv acc"; "dv" = the single-phase davinci_jet run)
-declare -A JOBARGS=([tgv]="--tgv" [acc]="--accuracy full" [dv]="--davinci")
+# STAGE_JOBS: which runs' kernels to precompile (default "tgv acc"; "dv" = the single-phase davinci_jet run with the
+# CUDA defaults; "bench" = benchmarks/speed/bench_step.py's hashgrid_old and verlet paths)
+declare -A JOBARGS=([tgv]="--tgv" [acc]="--accuracy full" [dv]="--davinci" [bench]="--bench-step hashgrid_old,verlet")
 for name in ${STAGE_JOBS:-tgv acc}; do job="$name ${JOBARGS[$name]}"
   set -- $job; name=$1; shift
   WARP_CACHE_PATH="$tmp/kc_$name" PYTHONPATH="$tmp/x" "${PYTHON:-python3}" benchmarks/gpu/precompile_cuda.py --arch 90 "$@" \
