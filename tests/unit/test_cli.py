@@ -188,6 +188,10 @@ ERROR_CASES = [
     (["slug_impact_2d", "--set", "speed=-4"], "speed"),
     (["slug_impact_2d", "--set", "tank_length=1"], "tank_length"),
     (["dam_break_2d", "--set", "surface_band=wide"], "surface_band"),
+    (["dam_break_2d", "--perf", "neigbour_list=true"], "neighbour_list"),  # a misspelt speed setting: the hint
+    (["dam_break_2d", "--perf", "verlet_skin=wide"], "verlet_skin"),
+    (["dam_break_2d", "--perf", "verlet_skin=3"], "verlet_skin"),  # out of range, checked by Performance
+    (["dam_break_2d", "--perf", "noequals"], "noequals"),
     (["dam_break_2d", "--restart", "/nonexistent.h5"], "/nonexistent.h5"),
     (["dam_break_2d", "--restart", "{garbage}"], "garbage.h5"),
     (["dam_break_2d", "--restart", "{truncated}"], "truncated.h5"),
@@ -207,6 +211,23 @@ def test_config_errors_are_one_line(tmp_path, capsys, argv, needle):
     assert len(lines) == 1, err
     assert lines[0].startswith("warp-sph: error: ")
     assert needle in lines[0]
+
+
+def test_perf_settings_reach_the_solver(tmp_path, capsys, monkeypatch):
+    """--perf KEY=VALUE builds the warp_sph.Performance the run uses (here the Verlet list on the CPU, off by default)."""
+    seen = {}
+    plain = ws.Simulation.__init__
+
+    def spy(self, *args, **kw):
+        seen["performance"] = kw.get("performance")
+        plain(self, *args, **kw)
+
+    monkeypatch.setattr(ws.Simulation, "__init__", spy)
+    rc, out, err = run_cli(capsys, "run", "dam_break_2d", *TINY, "--out", str(tmp_path / "o"), "--quiet",
+                           "--perf", "neighbour_list=true", "--perf", "verlet_skin=0.2", "--perf", "max_neighbours=none")
+    assert rc == 0, err
+    p = seen["performance"]
+    assert (p.neighbour_list, p.verlet_skin, p.max_neighbours) == (True, 0.2, None)
 
 
 def test_cuda_requested_without_gpu(tmp_path, capsys):
