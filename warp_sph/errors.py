@@ -19,7 +19,8 @@ class SimulationBlowUp(WarpSPHError, RuntimeError):
 
 
 class CapacityError(SimulationBlowUp):
-    """The particle count would exceed the preallocated device capacity (open boundaries)."""
+    """The particle count would exceed the preallocated device capacity (open boundaries), or the Verlet list its
+    slot limit or the device memory."""
 
 
 class OutputError(WarpSPHError, OSError):

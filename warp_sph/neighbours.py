@@ -94,16 +94,41 @@ class NeighbourList:
                    self.overflow], device=dev)
         wp.launch(nk.verlet_flag_reset, 1, [self.flag, self.builds], device=dev)
 
+    def overflowed(self):
+        """(largest count seen above max_n, one such particle), or None: the host check of the device's record."""
+        ov = self.overflow.numpy()
+        return (int(ov[0]), int(ov[1])) if ov[0] > 0 else None
+
+    def overflow_message(self, seen, particle):
+        return (f"Verlet neighbour list overflow: particle #{particle} (current array order) had {seen} particles "
+                f"within R + s = {self.radius:.4g} m, the list holds {self.max_n} per particle")
+
     def check(self):
         """Host check: raise CapacityError if a particle had more candidates than the list holds."""
-        ov = self.overflow.numpy()
-        if ov[0] > 0:
+        ov = self.overflowed()
+        if ov is not None:
             from .errors import CapacityError
 
-            raise CapacityError(
-                f"Verlet neighbour list overflow: particle #{int(ov[1])} (current array order) had {int(ov[0])} "
-                f"particles within R + s = {self.radius:.4g} m, the list holds {self.max_n} per particle (set a "
-                f"larger Performance(max_neighbours=...), a smaller verlet_skin, or neighbour_list=False)")
+            raise CapacityError(self.overflow_message(*ov) + " (set a larger Performance(max_neighbours=...), a "
+                                "smaller verlet_skin, or neighbour_list=False)")
+
+    def grow(self, max_n):
+        """Reallocate the list with max_n slots per particle (the old entries are dropped: the next build() rebuilds
+        it); the overflow record is cleared.  Raises CapacityError where the device has not the memory."""
+        from .errors import CapacityError
+
+        n_chunks = self.idx.shape[0]
+        old, self.idx = self.idx, None
+        del old
+        try:
+            self.idx = wp.zeros((n_chunks, int(max_n), self._nk.CHUNK), dtype=wp.int32, device=self.device)
+        except RuntimeError as e:  # the device's allocator: out of memory
+            raise CapacityError(f"Verlet neighbour list: {n_chunks * self._nk.CHUNK * int(max_n) * 4 / 2**30:.2f} GiB "
+                                f"for {max_n} slots per particle could not be allocated ({e}); set "
+                                "Performance(neighbour_list=False) or a smaller verlet_skin") from None
+        self.max_n = int(max_n)
+        self.overflow.zero_()
+        self.invalidate()
 
     def builds_count(self):
         return int(self.builds.numpy()[0])

@@ -18,14 +18,18 @@ from .errors import SimulationBlowUp
 from .state import ERR_RHO_RESET
 
 
+MAX_LIST_SLOTS = 4096  # Performance.max_neighbours' own upper bound
+
+
 class RunGuard:
     """RunGuard(solver, device, check_every, model, dim) for one process.
 
     backup(time, step, host): copy the integrated arrays (all per-particle arrays with open boundaries, where kinds
     and counts change at the checks) and remember time, step and `host` (a dict of host-side state).
     restore() -> (time, step, host): the backed-up state back on the device.
-    check(dt): SimulationBlowUp (after restore()) if a particle was flagged since the last check; the Verlet list's
-    overflow (CapacityError).  After the restore of a blow-up, on_restore(time, step, host) gives the owner its
+    check(dt): SimulationBlowUp (after restore()) if a particle was flagged since the last check; where the Verlet list
+    overflowed, the batch is undone (restore()) and the list grown, and check returns a note (the owner repeats the
+    steps; CapacityError past MAX_LIST_SLOTS).  After the restore of a blow-up, on_restore(time, step, host) gives the owner its
     host-side state back, then save_last_good(), a callable returning the path written (or None), keeps the restored
     state on disk."""
 
@@ -74,12 +78,37 @@ class RunGuard:
 
     # ------------------------------------------------------------------ check
     def check(self, dt):
+        """None where the batch stands; a note where it was undone to grow the Verlet list (the owner repeats it)."""
         sc = self.solver.scratch
+        nl = self.solver.nlist
+        ov = nl.overflowed() if nl is not None else None
+        if ov is not None:  # a truncated list gave wrong sums: whatever the batch flagged, it is redone
+            return self.grow_list_and_undo(*ov)
         errs = sc.err_count.numpy()
         if np.any(errs > 0):
             self.replay_and_report(errs, sc.err_index.numpy(), dt)
-        if self.solver.nlist is not None:
-            self.solver.nlist.check()  # Verlet list overflow (CapacityError)
+        return None
+
+    def grow_list_and_undo(self, seen, particle):
+        """The batch back to its start with a Verlet list of more slots (1.25x the count seen, a multiple of 8), or,
+        past MAX_LIST_SLOTS or the device's memory, CapacityError after the restore with the last good state kept."""
+        from .errors import CapacityError
+
+        nl = self.solver.nlist
+        what = nl.overflow_message(seen, particle)
+        old, new = nl.max_n, 8 * ((int(1.25 * seen) + 7) // 8)
+        self.on_restore(*self.restore())
+        self.reset_flags()
+        try:
+            if new > MAX_LIST_SLOTS:
+                raise CapacityError(f"{what}; more than {MAX_LIST_SLOTS} slots per particle are refused (particles "
+                                    "crowding together: check the run, or set Performance(neighbour_list=False))")
+            self.solver.grow_neighbour_list(new)
+        except CapacityError as e:
+            path = self.keep_last_good()
+            raise CapacityError(str(e) + (f"\nlast good state written to {path}" if path else ""),
+                                {"list_slots": old, "seen": seen}, path) from None
+        return f"{what}: the list now holds {new} per particle, and the last steps are repeated"
 
     def reset_flags(self):
         sc = self.solver.scratch

@@ -194,6 +194,7 @@ class Simulation:
         self.ob_last = None
         self.guard = make_guard(self.solver, self.device, self.check_every, pset.model, pset.dim,
                                 on_restore=self._restored, save_last_good=self._save_last_good)
+        self.notes = []  # what the run changed on its own and said so (a Verlet list grown after an overflow)
         self._backup()
         self.last_snapshot = None  # the snapshot dict of the latest output (for output callbacks)
         self.metrics_history, self.snapshot_files = [], []
@@ -417,8 +418,8 @@ class Simulation:
             while done < n_steps:
                 k = min(self.check_every, n_steps - done)
                 self.solver.run_steps(k)
-                done += k
-                self._sync_and_check()
+                if self._sync_and_check():  # False: the batch was undone (the Verlet list grown), repeated here
+                    done += k
         return self
 
     # ------------------------------------------------------------------ checks
@@ -436,10 +437,15 @@ class Simulation:
         if dt > 0:
             self._dt_last_nonzero = dt
         try:
-            self.guard.check(self._dt or self._dt_last_nonzero)
+            undone = self.guard.check(self._dt or self._dt_last_nonzero)
         except SimulationBlowUp as e:
             self.status, self.status_message = "blew_up", str(e)
             raise
+        if undone is not None:  # the guard restored the batch's start (time and step with it) to repeat it
+            self.notes.append(undone)
+            if not self.quiet:
+                print(f"[warp-sph] note: {undone}", flush=True)
+            return False
         if self.solver.open:
             self._open_boundary_update()
         every = self.performance.reorder_every
@@ -448,6 +454,7 @@ class Simulation:
                 self.solver.reorder()  # a good state, so the backup below is taken in the new order
             self._last_reorder = self._step
         self._backup()
+        return True
 
     def _backup(self):
         self.guard.backup(self._time, self._step, {"n_fluid": self._n_fluid, "ob_totals": dict(self.ob_totals)})

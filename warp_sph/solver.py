@@ -246,6 +246,13 @@ class Solver:
                   [self.grid.id, self.state.x, self.state.kind, self.prm, nl.radius, nl.max_n, nl.flag, nl.idx,
                    nl.count, nl.x_ref, nl.overflow], device=self.device)
 
+    def grow_neighbour_list(self, max_n):
+        """More Verlet-list slots per particle (after an overflow); the captured step graph holds the old list's
+        address, so it is captured again."""
+        self.nlist.grow(max_n)
+        self.nb.idx = self.nlist.idx
+        self._graph = None
+
     def invalidate_neighbours(self):
         """The particle arrays changed on the host side (reorder, restore, open boundaries, load): the next stage
         rebuilds the Verlet list."""

@@ -77,13 +77,35 @@ def test_list_rebuilds_when_particles_move_and_matches_grid():
         assert np.array_equal(getattr(g.scratch, a).numpy(), getattr(l.scratch, a).numpy()), a
 
 
-def test_list_overflow_is_reported():
+def test_list_overflow_grows_the_list_and_repeats_the_steps():
+    """A list too short for the crowding of the flow (12 slots; dam_break_2d has ~40 within R + s) is grown at the
+    host check and the batch repeated from its start: the run equals one with a list long enough from the start."""
+    scene = ws.scenes.load("dam_break_2d", resolution=10)
+    short = ws.Simulation(scene, device="cpu", quiet=True, check_every=3,
+                          performance=ws.Performance(neighbour_list=True, max_neighbours=12, reorder_every=0))
+    short.advance(6)
+    ample = ws.Simulation(scene, device="cpu", quiet=True, check_every=3, performance=LIST)
+    ample.advance(6)
+    nl = short.solver.nlist
+    assert nl.max_n > 12 and nl.overflowed() is None
+    assert len(short.notes) == 1 and "neighbour list overflow" in short.notes[0] and f"holds {nl.max_n}" in short.notes[0]
+    a, b = short.snapshot(), ample.snapshot()
+    assert short.step_count == ample.step_count == 6 and a["time"] == b["time"]
+    for k in FIELDS:
+        assert np.array_equal(a[k], b[k]), k
+
+
+def test_list_past_the_slot_limit_is_a_capacity_error(monkeypatch, tmp_path):
+    from warp_sph import run_guard
+
+    monkeypatch.setattr(run_guard, "MAX_LIST_SLOTS", 16)
     perf = ws.Performance(neighbour_list=True, max_neighbours=12, reorder_every=0)
     sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=10), device="cpu", quiet=True, performance=perf,
-                        check_every=1)
+                        check_every=1, out_dir=str(tmp_path / "run"))
     with pytest.raises(ws.CapacityError) as e:
         sim.advance(1)
-    assert "neighbour list overflow" in str(e.value) and "max_neighbours" in str(e.value)
+    assert "neighbour list overflow" in str(e.value) and "neighbour_list=False" in str(e.value)
+    assert e.value.last_good_path is not None and sim.step_count == 0  # the state before the batch, kept as last_good.h5
 
 
 def test_default_list_size_and_memory():
