@@ -207,7 +207,7 @@ def cmd_run(args) -> int:
     """`warp-sph run`: checks the options, takes the lock of --out (RunLock) and runs (_run_in)."""
     import warp_sph as ws
     from warp_sph.io.atomic import ensure_dir
-    from warp_sph.io.run_dir import RunLock, check_out_dir
+    from warp_sph.io.run_dir import RunLock, check_out_dir, check_restart_folder
 
     name = args.scene
     ws.scenes.module(name)  # ConfigError for an unknown scene
@@ -227,8 +227,11 @@ def cmd_run(args) -> int:
         ensure_dir(out_dir, "--out")
         lock = RunLock(out_dir, "--out").acquire()
         try:
-            if args.restart is None and not args.resume:
-                check_out_dir(out_dir, overwrite=args.overwrite, names=("--out", "--overwrite", "--resume"))
+            names = ("--out", "--overwrite", "--resume")
+            if args.restart is not None:
+                check_restart_folder(out_dir, _restart_file(args.restart), overwrite=args.overwrite, names=names)
+            elif not args.resume:
+                check_out_dir(out_dir, overwrite=args.overwrite, names=names)
         except BaseException:
             lock.release()
             raise
@@ -240,6 +243,15 @@ def cmd_run(args) -> int:
     finally:
         if lock is not None:
             lock.release()
+
+
+def _restart_file(path):
+    """--restart's file: an existing, readable snapshot (a ConfigError naming it otherwise: a corrupt file, checked
+    by its checksums and values, is refused before anything is written)."""
+    from warp_sph.io.hdf5 import read_restart
+
+    read_restart(path)
+    return path
 
 
 def _on_root(fn):
@@ -269,7 +281,7 @@ def _resume_record(out_dir):
     """(path, attributes) of the file a --resume continues from, or (None, {}) where out_dir holds no run yet."""
     from warp_sph.io.run_dir import latest_restart_point, restart_attrs
 
-    path = latest_restart_point(out_dir)
+    path = latest_restart_point(out_dir, warn=False)  # the Simulation says which files it skipped
     return (path, restart_attrs(path) or {}) if path is not None else (None, {})
 
 

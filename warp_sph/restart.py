@@ -14,7 +14,7 @@ import numpy as np
 from warp_sph.kernels.enums import Kind
 
 from .errors import ConfigError
-from .io.hdf5 import read_snapshot
+from .io.hdf5 import read_restart
 from .io.run_dir import snapshot_files as run_snapshot_files
 from .model import Model
 from .snapshot import particleset_from_snapshot
@@ -45,7 +45,7 @@ def load_restart(restart, built, scene, scene_arguments, resume, restart_model, 
             raise ConfigError("restart_model changes the model stored in a restart snapshot; it needs restart=SNAP.h5 "
                               "(set a new run's model in its scene instead)")
         return RestartPoint(built, scene_arguments=scene_arguments)
-    snap = read_snapshot(restart)
+    snap = read_restart(restart)  # a corrupt file (checksums, non-finite values) is refused, naming it
     pset = particleset_from_snapshot(snap, restart)
     if scene is not None:  # the scene supplies metrics and open-boundary geometry: it must be the same
         _check_same_scene(restart, snap, pset, built, scene_arguments, compare_model=bool(resume))

@@ -24,9 +24,9 @@ from warp_sph.kernels.integrate import TARGET_TOL
 
 from .device import resolve_device
 from .errors import CapacityError, ConfigError, SimulationBlowUp
-from .io.atomic import ensure_dir
+from .io.atomic import ensure_dir, remove_stale_temporaries
 from .io.hdf5 import write_snapshot
-from .io.run_dir import CHECKPOINT, RunLock, check_out_dir, latest_restart_point
+from .io.run_dir import CHECKPOINT, RunLock, check_out_dir, check_restart_folder, latest_restart_point
 from .model import Model
 from .performance import Performance
 from .post.diagnostics import snapshot_diagnostics
@@ -85,7 +85,9 @@ class Simulation:
         and is an error without restart.
 
         out_dir: the run's folder.  It must not hold another run (run_dir.check_out_dir) unless overwrite=True
-        (which deletes that run's files), resume=True or a restart; one process at a time writes to it (the lock
+        (which deletes that run's files) or resume=True; a restart writes into its snapshot's own folder, where
+        nothing was written after the snapshot (run_dir.check_restart_folder; overwrite=True deletes what was), or
+        into a folder that holds no run; one process at a time writes to it (the lock
         out_dir/.warp-sph.lock, see run_dir.RunLock; close() gives it back, a dead process's lock is taken over).
         resume=True continues the run in out_dir from its latest snapshot or checkpoint (a new run where it holds
         none): the scene must be built as that run's was (name, resolution, parameters, model; a difference is a
@@ -106,6 +108,7 @@ class Simulation:
         if out_dir is not None:
             ensure_dir(out_dir, "out_dir")
             self._lock = RunLock(out_dir).acquire()
+            remove_stale_temporaries(out_dir)  # of writes killed half-way (the lock's holder is the only writer)
         try:
             self._setup(pset, out_dir, quiet, restart, check_every, progress_interval, performance, capacity,
                         restart_model, overwrite, resume, guard or RunGuard)
@@ -147,6 +150,8 @@ class Simulation:
             restart = latest_restart_point(out_dir)  # None: nothing to resume, a new run
         elif out_dir is not None and restart is None:
             check_out_dir(out_dir, overwrite=overwrite)
+        elif out_dir is not None:  # a restart: into its snapshot's own folder, or one that holds no run
+            check_restart_folder(out_dir, restart, overwrite=overwrite)
         self.resumed_from = restart if resume else None
         scene_arguments = dict(self.scene.load_arguments) if self.scene is not None and \
             self.scene.load_arguments else None

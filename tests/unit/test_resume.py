@@ -225,8 +225,10 @@ def test_restart_refuses_scene_parameters_and_appends_the_summary(tmp_path, caps
     assert run_cli(capsys, "run", *common, "--t-end", "0.002")[0] == 0
     snap1 = os.path.join(d, "snapshot_00001.h5")
     snap2 = os.path.join(d, "snapshot_00002.h5")
-    rc, out, err = run_cli(capsys, "run", *common, "--t-end", "0.003", "--restart", snap1, "--set", "tank_length=4")
+    rc, out, err = run_cli(capsys, "run", *common, "--t-end", "0.003", "--restart", snap2, "--set", "tank_length=4")
     assert rc == 2 and "tank_length" in err, err
+    rc, out, err = run_cli(capsys, "run", *common, "--t-end", "0.003", "--restart", snap1)  # snapshot 2 is later
+    assert rc == 2 and "snapshot_00002.h5" in err and "--overwrite" in err, err
     rc, out, err = run_cli(capsys, "run", *common, "--t-end", "0.002", "--restart", snap2)
     assert rc == 2 and "--t-end" in err, err
     assert _snapshots(d) == ["snapshot_00000.h5", "snapshot_00001.h5", "snapshot_00002.h5"]

@@ -8,16 +8,17 @@ file of a run stopped at its wall limit, is a snapshot of this schema too.
 """
 from __future__ import annotations
 
-import errno
 import json
 import os
 
 import h5py
 import numpy as np
 
-from ..errors import ConfigError, OutputError
+from warp_sph.kernels.enums import Kind
+
+from ..errors import ConfigError, OutputError  # noqa: F401  (OutputError: raised by output_error)
 from ..snapshot import ATTR_NAMES, FIELDS, FORMAT_VERSION, check_fields, schema_text
-from .atomic import atomic_output, atomic_path as _atomic_path, write_atomic  # noqa: F401  (_atomic_path: old name)
+from .atomic import atomic_output, atomic_path as _atomic_path, output_error, write_atomic  # noqa: F401
 
 if __doc__:  # None under python -OO
     __doc__ += schema_text()
@@ -35,23 +36,28 @@ def snapshot_bytes(snap: dict, model_json: str) -> bytes:
         check_fields(snap)
         for spec in FIELDS:
             if spec.name in snap:
-                f.create_dataset(spec.name, data=snap[spec.name])
+                _dataset(f, spec.name, snap[spec.name])
         f.flush()
         return f.id.get_file_image()
 
 
+def _dataset(f, name, data):
+    """A dataset with a Fletcher-32 checksum (read back, a changed byte is an error rather than wrong numbers)."""
+    data = np.asarray(data)
+    if data.size == 0:  # a filter needs chunks, and an empty dataset has none
+        return f.create_dataset(name, data=data)
+    return f.create_dataset(name, data=data, fletcher32=True)
+
+
 def write_snapshot(path, snap: dict, model_json: str):
-    """Write a snapshot dict (as returned by Simulation.snapshot) to `path` atomically.  A full disk is an
-    OutputError "no space left writing <file>" (the file is not written, the previous one is kept)."""
+    """Write a snapshot dict (as returned by Simulation.snapshot) to `path` atomically.  A full disk (or any failed
+    write) is an OutputError "no space left writing <file>" naming it (the file is not written, the previous one is
+    kept)."""
     data = snapshot_bytes(snap, model_json)
     try:
         write_atomic(path, data)
     except OSError as e:
-        if e.errno in (errno.ENOSPC, errno.EDQUOT):
-            raise OutputError(f"no space left writing {os.path.basename(path)} ({len(data) / 1e6:.3g} MB) in "
-                              f"{os.path.dirname(os.path.abspath(path))}: free some space, then resume the run "
-                              "(--resume)") from None
-        raise
+        raise output_error(e, path, len(data)) from None
 
 
 def read_snapshot(path) -> dict:
@@ -76,15 +82,42 @@ def read_snapshot(path) -> dict:
     return out
 
 
+RESTART_VALUES = ("x_full", "v", "rho_perturbation", "mass")
+
+
+def check_values(snap: dict, path):
+    """A ConfigError naming `path` and the dataset where a restart could not continue from the snapshot's values:
+    non-finite positions, velocities, density perturbations or masses, or fluid outside the domain along an axis
+    that is not periodic (the run would have stopped as a blow-up before writing it)."""
+    for k in RESTART_VALUES:
+        if k in snap and not np.all(np.isfinite(np.asarray(snap[k], np.float64))):
+            raise ConfigError(f"snapshot {path}: dataset {k} holds non-finite values (a corrupt file)")
+    try:
+        x, kind, dim = np.asarray(snap["x_full"]), np.asarray(snap["kind"]), int(snap["dim"])
+        lo, hi, period = (np.asarray(snap[k], float) for k in ("domain_lo", "domain_hi", "period"))
+    except (KeyError, TypeError, ValueError):
+        raise ConfigError(f"snapshot {path}: the datasets or attributes a restart reads are missing") from None
+    fluid = x[kind == Kind.FLUID]
+    for a in range(dim):
+        tol = 1e-6 * max(hi[a] - lo[a], 1e-12)
+        if period[a] <= 0 and fluid.size and (fluid[:, a].min() < lo[a] - tol or fluid[:, a].max() > hi[a] + tol):
+            raise ConfigError(f"snapshot {path}: dataset x_full has fluid outside the domain along {'xyz'[a]} "
+                              "(a corrupt file)")
+
+
+def read_restart(path) -> dict:
+    """read_snapshot, then check_values: the snapshot a restart or resume can continue from."""
+    snap = read_snapshot(path)
+    check_values(snap, path)
+    return snap
+
+
 def atomic_write_json(path, obj):
     text = json.dumps(obj, indent=2, default=_json_default) + "\n"
     try:
         write_atomic(path, text)
     except OSError as e:
-        if e.errno in (errno.ENOSPC, errno.EDQUOT):
-            raise OutputError(f"no space left writing {os.path.basename(path)} in "
-                              f"{os.path.dirname(os.path.abspath(path))}") from None
-        raise
+        raise output_error(e, path) from None
 
 
 def _json_default(o):

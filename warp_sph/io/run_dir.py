@@ -1,38 +1,65 @@
 """A run's output folder: which files belong to a run, the folder rules (a new run refuses a folder holding
-another run unless told to overwrite or resume it) and the lock that keeps two processes out of one folder.
+another run unless told to overwrite or resume it; a restart writes into its snapshot's own folder or a folder
+holding no run, and never leaves two histories in one series) and what a resumed run continues from.
 
 Files of a run (written by warp_sph.Simulation and the CLI):
     snapshot_K.h5 (the output series), snapshots.xdmf, xdmf_connectivity.h5, summary.json,
     checkpoint.h5 (restart file of a run stopped at its wall limit), last_good.h5 (after a blow-up),
-    usd/ and render/ (made from the snapshots by --usd, `warp-sph post --usd` and `warp-sph render`)
-The lock is the file .warp-sph.lock holding "PID HOST" of the process writing to the folder.
+    in usd/ and render/ the files made from the snapshots by --usd, `warp-sph post --usd` and `warp-sph render`
+    (known by their names: OWN_FILES)
+A folder holds a run where it holds a snapshot, summary.json or checkpoint.h5.  The lock (.warp-sph.lock) is
+io/run_lock.py's.
 """
 from __future__ import annotations
 
-import errno
 import json
 import os
 import re
-import shutil
-import socket
+import warnings
 
 from warp_sph.errors import ConfigError
+
+from .atomic import TEMPORARY_RE, remove_stale_temporaries
+from .run_lock import LOCK, RunLock  # noqa: F401  (the lock's old home)
 
 SNAPSHOT_RE = re.compile(r"snapshot_(\d+)\.h5")
 CHECKPOINT = "checkpoint.h5"
 SUMMARY = "summary.json"
-RUN_FILES = ("summary.json", "checkpoint.h5", "snapshots.xdmf", "xdmf_connectivity.h5", "last_good.h5")
-RUN_FOLDERS = ("usd", "render")
-LOCK = ".warp-sph.lock"
+LAST_GOOD = "last_good.h5"
+RUN_FILES = (SUMMARY, CHECKPOINT, "snapshots.xdmf", "xdmf_connectivity.h5", LAST_GOOD)
+RECORDS = (SUMMARY, CHECKPOINT)  # with the snapshots: what makes a folder hold a run
+# what warp-sph writes inside usd/ and render/ (paths relative to those folders)
+OWN_FILES = {
+    "usd": re.compile(r"(run|static)\.usd[ac]|manifest\.usda|frames/frame_\d+\.usd[ac]|ftle(_backward)?_\d+\.usdc"),
+    "render": re.compile(r"(iso|air|leonardo)/\1_\d+\.png|slice/slice_(speed|vorticity)_\d+\.png"),
+}
+
+
+def holds_run(out_dir) -> bool:
+    """Whether out_dir holds a run: a snapshot, summary.json or checkpoint.h5 (other files, and usd/ or render/
+    folders alone, are no run)."""
+    return bool(snapshot_files(out_dir)) or any(os.path.isfile(os.path.join(out_dir, f)) for f in RECORDS)
+
+
+def _own_files_in(out_dir, folder):
+    base = os.path.join(out_dir, folder)
+    found = []
+    for dirpath, _, filenames in os.walk(base):
+        for f in filenames:
+            rel = os.path.relpath(os.path.join(dirpath, f), base).replace(os.sep, "/")
+            if OWN_FILES[folder].fullmatch(rel):
+                found.append(f"{folder}/{rel}")
+    return found
 
 
 def run_files(out_dir) -> list:
-    """Names of the run files in out_dir (empty where the folder does not exist or holds no run)."""
+    """Paths (relative to out_dir) of the files warp-sph wrote there, by name: the run files, the snapshots, the
+    temporaries of interrupted writes, and its own files in usd/ and render/ (not a user's files beside them)."""
     if not os.path.isdir(out_dir):
         return []
-    return sorted(f for f in os.listdir(out_dir)
-                  if SNAPSHOT_RE.fullmatch(f) or f in RUN_FILES or (f in RUN_FOLDERS and
-                                                                    os.path.isdir(os.path.join(out_dir, f))))
+    top = [f for f in os.listdir(out_dir) if os.path.isfile(os.path.join(out_dir, f))
+           and (SNAPSHOT_RE.fullmatch(f) or f in RUN_FILES or TEMPORARY_RE.fullmatch(f))]
+    return sorted(top + [p for folder in OWN_FILES for p in _own_files_in(out_dir, folder)])
 
 
 def snapshot_files(out_dir) -> list:
@@ -60,7 +87,7 @@ def describe_run(out_dir) -> str:
         with open(os.path.join(out_dir, SUMMARY)) as f:
             s = json.load(f)
         words.append(f"scene {s.get('scene')!r}, status {s.get('status')!r}, t={float(s.get('simulated_time')):.6g} s")
-    except (OSError, ValueError, TypeError):
+    except (OSError, ValueError, TypeError, AttributeError):
         pass
     n = len(snapshot_files(out_dir))
     words.append(f"{n} snapshot file(s)")
@@ -69,14 +96,21 @@ def describe_run(out_dir) -> str:
     return ", ".join(words)
 
 
+def remove_files(out_dir, files):
+    """Delete `files` (paths relative to out_dir), then the sub-folders of usd/ and render/ they leave empty."""
+    for f in files:
+        os.remove(os.path.join(out_dir, f))
+    folders = {os.path.dirname(f) for f in files if os.path.dirname(f)}
+    for d in sorted(folders | {d.split("/")[0] for d in folders}, key=len, reverse=True):
+        try:
+            os.rmdir(os.path.join(out_dir, d))
+        except OSError:  # not empty: it holds a user's files
+            pass
+
+
 def clear_run(out_dir):
-    """Delete the run files of out_dir (not other files a user keeps there)."""
-    for f in run_files(out_dir):
-        p = os.path.join(out_dir, f)
-        if os.path.isdir(p):
-            shutil.rmtree(p)
-        else:
-            os.remove(p)
+    """Delete the files warp-sph wrote in out_dir (run_files; not other files a user keeps there)."""
+    remove_files(out_dir, run_files(out_dir))
 
 
 def check_out_dir(out_dir, overwrite=False, resume=False, names=("out_dir", "overwrite=True", "resume=True")):
@@ -86,8 +120,8 @@ def check_out_dir(out_dir, overwrite=False, resume=False, names=("out_dir", "ove
     if overwrite and resume:
         raise ConfigError(f"{names[1]} and {names[2]} exclude each other (replace the run in the folder, or "
                           "continue it)")
-    files = run_files(out_dir)
-    if not files or resume:
+    remove_stale_temporaries(out_dir)
+    if resume or not holds_run(out_dir):
         return
     if overwrite:
         clear_run(out_dir)
@@ -97,81 +131,48 @@ def check_out_dir(out_dir, overwrite=False, resume=False, names=("out_dir", "ove
                       "another folder")
 
 
-# ---------------------------------------------------------------------------------------------- the lock
-def _pid_alive(pid: int) -> bool:
+def _same_folder(a, b) -> bool:
     try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:  # another user's live process
-        return True
-    return True
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.abspath(a) == os.path.abspath(b)
 
 
-def _read_lock(path):
-    """(pid, host) written in the lock file, or None where it is unreadable (being written, or garbage)."""
-    try:
-        with open(path) as f:
-            pid, host = f.read().split()[:2]
-        return int(pid), host
-    except (OSError, ValueError):
-        return None
+def later_files(out_dir, restart) -> list:
+    """The files of out_dir written after the restart file `restart` (of that folder): snapshots numbered after its
+    output_index, and a checkpoint or last_good.h5 of a later step.  A restart from it must not leave them beside
+    its own series."""
+    a = restart_attrs(restart) or {}
+    if "output_index" not in a:  # an old file: the restart numbers its snapshots after the last one
+        return []
+    later = [os.path.basename(p) for k, p in snapshot_files(out_dir) if k > int(a["output_index"])]
+    for f in (CHECKPOINT, LAST_GOOD):
+        p = os.path.join(out_dir, f)
+        if os.path.isfile(p) and not _same_folder(p, restart):
+            b = restart_attrs(p)
+            if b is None or int(b.get("step", 0)) > int(a.get("step", 0)):
+                later.append(f)
+    return later
 
 
-class RunLock:
-    """out_dir/.warp-sph.lock: one process at a time writes to a run folder.
-
-    acquire() creates the file exclusively with "PID HOST"; a lock of this process is taken again, a lock of a
-    dead process on this host (stale: a killed run) is taken over, any other is a ConfigError naming the folder
-    and the holder's pid.  release() deletes it if it is still this process's."""
-
-    def __init__(self, out_dir, what="out_dir"):
-        self.out_dir = os.fspath(out_dir)
-        self.path = os.path.join(self.out_dir, LOCK)
-        self.what = what
-        self.held = False
-
-    def acquire(self):
-        me = (os.getpid(), socket.gethostname())
-        for _ in range(3):  # create; or take over a stale lock and try again
-            try:
-                fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                holder = _read_lock(self.path)
-                if holder == me:
-                    self.held = True
-                    return self
-                if holder is not None and (holder[1] != me[1] or _pid_alive(holder[0])):
-                    raise ConfigError(
-                        f"{self.what} {self.out_dir!r} is in use by another run (pid {holder[0]} on {holder[1]}, "
-                        f"lock file {self.path}); wait for it to finish, or choose another folder (delete the lock "
-                        "file only if that process is gone)") from None
-                try:  # the holder is dead (or the file is garbage): a stale lock
-                    os.remove(self.path)
-                except FileNotFoundError:
-                    pass
-                continue
-            with os.fdopen(fd, "w") as f:
-                f.write(f"{me[0]} {me[1]}\n")
-            self.held = True
-            return self
-        raise ConfigError(f"{self.what} {self.out_dir!r}: cannot take the lock file {self.path} (another run is "
-                          "starting in the same folder)")
-
-    def release(self):
-        if self.held and _read_lock(self.path) == (os.getpid(), socket.gethostname()):
-            try:
-                os.remove(self.path)
-            except OSError as e:
-                if e.errno != errno.ENOENT:
-                    raise
-        self.held = False
-
-    def __enter__(self):
-        return self.acquire()
-
-    def __exit__(self, *exc):
-        self.release()
+def check_restart_folder(out_dir, restart, overwrite=False, names=("out_dir", "overwrite=True", "resume=True")):
+    """The folder rule for a restart: into the restart file's own folder it continues that run, where nothing was
+    written after the file (else refused naming what, unless `overwrite`, which deletes it: the series never holds
+    two histories); into another folder it is a new run there (check_out_dir)."""
+    if not _same_folder(os.path.dirname(os.path.abspath(restart)), out_dir):
+        check_out_dir(out_dir, overwrite=overwrite, names=names)
+        return
+    remove_stale_temporaries(out_dir)
+    later = later_files(out_dir, restart)
+    if not later:
+        return
+    if overwrite:
+        remove_files(out_dir, later)
+        return
+    shown = ", ".join(later[:4]) + (f" and {len(later) - 4} more" if len(later) > 4 else "")
+    raise ConfigError(f"{names[0]} {os.fspath(out_dir)!r} holds files written after {os.path.basename(restart)} "
+                      f"({shown}): a restart from it would leave two histories in one series; use {names[1]} to "
+                      "delete them, or restart into another folder")
 
 
 # ---------------------------------------------------------------------------------------------- resuming
@@ -186,20 +187,53 @@ def restart_attrs(path) -> dict | None:
         return None
 
 
-def latest_restart_point(out_dir):
-    """The file a resumed run continues from: checkpoint.h5 or the last readable snapshot, whichever holds the later
-    step (the checkpoint on a tie: it is written after the output of its step); None where there is neither."""
-    best = None
+def restart_problem(path) -> str | None:
+    """Why a resume cannot continue from `path` (an empty, truncated or corrupt file: its checksums, non-finite
+    values, fluid outside the domain), or None where it can."""
+    from .hdf5 import read_restart
+
+    if os.path.getsize(path) == 0:
+        return "empty file"
+    try:
+        read_restart(path)
+    except ConfigError as e:
+        return str(e).replace(f"{path}: ", "").replace(f" {path}", "")
+    return None
+
+
+def _readable_points(out_dir):
+    """(step, tie-break, path) of the checkpoint and the latest usable snapshot, and the files skipped (with why)."""
+    points, skipped = [], []
     for _, path in reversed(snapshot_files(out_dir)):
-        a = restart_attrs(path)
-        if a is not None and "step" in a:
-            best = (int(a["step"]), 0, path)
+        why = restart_problem(path)
+        if why is None:
+            points.append((int(restart_attrs(path)["step"]), 0, path))
             break
+        skipped.append(f"{os.path.basename(path)} ({why})")
     ck = os.path.join(out_dir, CHECKPOINT)
     if os.path.isfile(ck):
-        a = restart_attrs(ck)
-        if a is None or "step" not in a:
-            raise ConfigError(f"checkpoint {ck} is not readable; delete it to resume from the last snapshot")
-        cand = (int(a["step"]), 1, ck)
-        best = cand if best is None or cand > best else best
-    return None if best is None else best[2]
+        why = restart_problem(ck)
+        if why is None:
+            points.append((int(restart_attrs(ck)["step"]), 1, ck))
+        else:
+            skipped.append(f"{CHECKPOINT} ({why})")
+    return points, skipped
+
+
+def latest_restart_point(out_dir, warn=True):
+    """The file a resumed run continues from: checkpoint.h5 or the last usable snapshot, whichever holds the later
+    step (the checkpoint on a tie: it is written after the output of its step); None where the folder holds no run.
+    Unusable files (restart_problem) are skipped, saying so (a warning, where `warn`); a folder holding a run but
+    no usable file is a ConfigError naming them."""
+    points, skipped = _readable_points(out_dir)
+    if not points:
+        if skipped or holds_run(out_dir):
+            raise ConfigError(f"cannot resume the run in {os.fspath(out_dir)!r}: no usable snapshot or checkpoint"
+                              + (f" ({'; '.join(skipped)})" if skipped else "")
+                              + "; start it anew (--overwrite deletes its files) or choose another folder")
+        return None
+    best = max(points)[2]
+    if skipped and warn:
+        warnings.warn(f"resume: skipped {'; '.join(skipped)}; continuing from {os.path.basename(best)}",
+                      stacklevel=2)
+    return best

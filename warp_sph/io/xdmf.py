@@ -15,7 +15,7 @@ from xml.sax.saxutils import escape
 import h5py
 import numpy as np
 
-from warp_sph.io.atomic import atomic_output, write_atomic
+from warp_sph.io.atomic import output_error, write_atomic
 from warp_sph.snapshot import FIELD
 
 XDMF_NAME = "snapshots.xdmf"
@@ -57,22 +57,36 @@ def _data_item(file, dataset, shape, dtype):
 
 
 def ensure_connectivity(out_dir, n):
-    """Dataset connectivity_N (0..N-1, int32) in out_dir/xdmf_connectivity.h5 (created or extended)."""
+    """Dataset connectivity_N (0..N-1, int32) in out_dir/xdmf_connectivity.h5 (created or extended).  The file is
+    built in memory and written in one piece (write_atomic): a full disk is an OutputError naming it, never a crash
+    inside libhdf5 or a partial file."""
     path = os.path.join(out_dir, CONNECTIVITY_FILE)
     name = f"connectivity_{n}"
+    have = {}
     if os.path.isfile(path):
-        with h5py.File(path, "r") as f:
-            if name in f:
-                return name
-            have = {k: f[k][()] for k in f.keys()}
-    else:
-        have = {}
+        try:
+            with h5py.File(path, "r") as f:
+                if name in f:
+                    return name
+                have = {k: f[k][()] for k in f.keys()}
+        except OSError:  # unreadable (an older crash): written anew below
+            have = {}
     have[name] = np.arange(n, dtype=np.int32)
-    with atomic_output(path) as tmp:
-        with h5py.File(tmp, "x") as f:
-            for k, v in have.items():
-                f.create_dataset(k, data=v)
+    with h5py.File(f"connectivity-{id(have)}.h5", "w", driver="core", backing_store=False) as f:
+        for k, v in have.items():
+            f.create_dataset(k, data=v)
+        f.flush()
+        image = f.id.get_file_image()
+    _write(path, image)
     return name
+
+
+def _write(path, data):
+    """write_atomic, a failure (a full disk) an OutputError naming the file."""
+    try:
+        return write_atomic(path, data)
+    except OSError as e:
+        raise output_error(e, path, len(data)) from None
 
 
 def xdmf_text(entries) -> str:
@@ -124,4 +138,4 @@ class XdmfWriter:
         for n in sorted({e["n"] for e in entries}):
             ensure_connectivity(self.out_dir, n)
         path = os.path.join(self.out_dir, XDMF_NAME)
-        return write_atomic(path, xdmf_text(entries))
+        return _write(path, xdmf_text(entries))
