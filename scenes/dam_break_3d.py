@@ -14,6 +14,8 @@ OUTPUT_EVERY = 0.05
 def column_model(resolution, model_overrides, column, g, mu, **extra):
     """(Model, dx, H) of a dam break of column height H = column[2] at resolution H/dx: c0 = 10 sqrt(2 g H),
     U_max = 2 sqrt(g H); `extra` Model fields before the user's overrides (the two-phase scene's air)."""
+    if len(column) != 3 or not all(isinstance(c, (int, float)) and math.isfinite(c) and c > 0 for c in column):
+        raise ws.ConfigError(f"column must be 3 positive lengths [m] (x, y, z), got {column!r}")
     H = column[2]
     dx = H / (resolution or DEFAULT_RESOLUTION)
     kw = dict(c0=10.0 * math.sqrt(2.0 * g * H), mu=mu, U_max=2.0 * math.sqrt(g * H), **extra)

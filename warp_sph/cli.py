@@ -402,6 +402,9 @@ def _run_in(args, out_dir, wall_limit) -> int:
     quiet = args.quiet or not root  # under MPI rank 0 prints and writes
     ps = sim.pset
     start_from = args.restart or getattr(sim, "resumed_from", None)
+    if args.resume and args.t_end is not None and sim.time - t_end > 1e-6 * abs(sim.time):
+        raise ws.ConfigError(f"--t-end {t_end:g} s is before the time the run in {out_dir} has reached "
+                             f"(t={sim.time:.6g} s): a larger --t-end continues it")
     if start_from is not None and sim.reached(t_end):
         if args.resume:  # a finished run: nothing to do, nothing written
             if not quiet:
@@ -415,7 +418,7 @@ def _run_in(args, out_dir, wall_limit) -> int:
         print(f"{PROG}: --restart: continuing with the model stored in the snapshot{changed}")
     model = sim.model
     dt_est, dt_what = resolve(model, ps).dt_estimate  # before the run (docs/model.md#time-step; warp_sph/resolve.py)
-    n_est = int(math.ceil((t_end - sim.time) / dt_est))
+    n_est = _check_step_count(t_end - sim.time, dt_est, dt_what)
     _check_output_count(t_end - sim.time, every, dt_est, sim.solver.n, ps.dim, quiet)
     if not quiet:
         start = f" from t={sim.time:.6g} s (step {sim.step_count}, {start_from})" if start_from else ""
@@ -474,12 +477,27 @@ MAX_OUTPUTS = 100_000  # snapshot files one run may write (a mistyped --output-e
 WARN_OUTPUTS = 1_000
 
 
+MAX_STEPS = 1_000_000_000  # steps one run may take (a mistyped --t-end or dt, not a wish)
+
+
+def _check_step_count(span, dt_est, dt_what) -> int:
+    """The estimated step count of the run; refused beyond MAX_STEPS (naming --t-end and the step size)."""
+    n = span / dt_est if dt_est > 0 else math.inf
+    if not n <= MAX_STEPS:
+        raise _config_error(f"the run would take ~{n:.3g} steps ({span:.6g} s at dt ~ {dt_est:.3g} s, {dt_what}); "
+                            f"the limit is {MAX_STEPS:,} steps: choose a smaller --t-end (or a larger dt)")
+    return int(math.ceil(n))
+
+
 def _check_output_count(span, every, dt_est, n_particles, dim, quiet):
     """--output-every against the run: refused beyond MAX_OUTPUTS files, warned about beyond WARN_OUTPUTS or where
     outputs come closer than the time step (each then forces a step of its own), with the count and the size."""
-    n_out = int(math.ceil(span / every - 1e-9)) + 1
+    n_out = span / every + 1
+    if n_out <= MAX_OUTPUTS + 1:
+        n_out = int(math.ceil(span / every - 1e-9)) + 1
     per = n_particles * (4 * (dim * dim + 3 * dim + 12) + 24)  # bytes of one snapshot's datasets (io/hdf5.py)
-    size = f"{n_out:,} snapshot files of ~{per / 1e6:.3g} MB ({n_out * per / 1e9:.3g} GB in all)"
+    count = f"{n_out:,}" if isinstance(n_out, int) else f"~{n_out:.3g}"
+    size = f"{count} snapshot files of ~{per / 1e6:.3g} MB ({n_out * per / 1e9:.3g} GB in all)"
     if n_out > MAX_OUTPUTS:
         raise _config_error(f"--output-every {every:g} s would write {size}; the limit is {MAX_OUTPUTS:,} files: "
                             "choose a larger --output-every")
@@ -751,6 +769,16 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
     print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr)
 
 
+def _what_was_done(command) -> str:
+    """What an interrupted command leaves behind (every file is replaced whole, so none is half-written)."""
+    if command == "post":
+        return (" during post: the snapshots and USD frames finished so far hold their results, the others are as "
+                "they were (each file is replaced whole); run the command again to finish")
+    if command == "render":
+        return " during render: the PNG frames written so far are complete; run the command again to finish"
+    return ""
+
+
 def main(argv=None) -> int:
     """Run the CLI with `argv` (default sys.argv[1:]); returns the exit code."""
     from warp_sph.simulation import wall_clock
@@ -771,7 +799,7 @@ def main(argv=None) -> int:
                 "bench": cmd_bench}
     args.command_start = _command_start
     old_term = None
-    if args.command == "run":  # a batch system's SIGTERM: handled like Ctrl-C (summary, message), exit 143
+    if args.command in ("run", "post", "render"):  # a batch system's SIGTERM: handled like Ctrl-C, exit 143
         try:
             old_term = signal.signal(signal.SIGTERM, _raise_terminated)
         except ValueError:  # not the main thread
@@ -790,7 +818,8 @@ def main(argv=None) -> int:
         print(f"{PROG}: {e}", file=sys.stderr)
         return EXIT_BLOWUP
     except KeyboardInterrupt as e:
-        print(f"{PROG}: {'terminated' if isinstance(e, Terminated) else 'interrupted'}", file=sys.stderr)
+        what = "terminated (SIGTERM)" if isinstance(e, Terminated) else "interrupted"
+        print(f"{PROG}: {what}{_what_was_done(args.command)}", file=sys.stderr)
         return EXIT_TERMINATED if isinstance(e, Terminated) else EXIT_INTERRUPTED
     except OSError as e:  # disk full, permissions... while writing output
         print(f"{PROG}: error: {_one_line(e)}", file=sys.stderr)

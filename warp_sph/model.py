@@ -294,8 +294,9 @@ class Model:
             raise ConfigError(f"Model.two_phase_dt must be 'auto', 'pair' or 'acoustic', got {self.two_phase_dt!r}")
         if self.interface_repulsion not in ("weighted", "seed"):
             raise ConfigError(f"Model.interface_repulsion must be 'weighted' or 'seed', got {self.interface_repulsion!r}")
-        if not (0.0 <= self.lambda_splash <= 1.5):
-            raise ConfigError(f"Model.lambda_splash must be in [0, 1.5] (a lambda threshold), got {self.lambda_splash!r}")
+        if not (0.0 <= self.lambda_splash <= 1.0):  # lambda <= 1 (1.001 with round-off): above 1, all is splash
+            raise ConfigError(f"Model.lambda_splash must be in [0, 1] (a threshold on lambda, which is at most 1), "
+                              f"got {self.lambda_splash!r}")
         b = self.rho_ratio_bounds
         if not (isinstance(b, (tuple, list)) and len(b) == 2 and all(_is_real(v) and math.isfinite(v) for v in b)):
             raise ConfigError(f"Model.rho_ratio_bounds must be two numbers (lo, hi), e.g. 0.8,1.25, got {b!r}")

@@ -178,6 +178,7 @@ class Scene:
         self.name = name
         self._fluid = []  # (points, velocity, pressure, phase)
         self._fluid_boxes = []
+        self._explicit = []  # (points, what): particles placed one by one, checked for coincidence at build()
         # ("box", lo, hi, layers, kind, faces, velocity) or ("points", pts, kind, velocity, mirror)
         self._wall_specs = []
         self.periodic = [False, False, False]
@@ -237,6 +238,7 @@ class Scene:
             phase = ph.astype(np.int32)
         if np.ndim(velocity) <= 1:  # a constant (per-particle (N, dim) arrays are checked at build)
             self._check_constant_velocity(velocity, "add_fluid_particles velocity")
+        self._explicit.append((pts, "add_fluid_particles"))
         self._fluid.append((pts, velocity, pressure, phase))
         return len(pts)
 
@@ -301,6 +303,7 @@ class Scene:
         `mirror`: the offset (N, 3) from each particle to its mirror image through the wall surface (used for the
         no-slip velocity; without it Adami's extrapolated velocity is used)."""
         pts = self._points(x, "add_wall_particles x")
+        self._explicit.append((pts, "add_wall_particles"))
         self._wall_specs.append(("points", pts, self._slip_kind(slip), velocity, mirror))
 
     @staticmethod
@@ -533,6 +536,7 @@ class Scene:
         for a in range(dim):
             if period[a] > 0:
                 allx[:, a] = dlo[a] + np.mod(allx[:, a] - dlo[a], period[a])
+        self._check_coincident(allx, dlo, period)
         inside = np.all((allx[:, :dim] >= dlo[:dim] - 1e-9) & (allx[:, :dim] <= dhi[:dim] + 1e-9), axis=1)
         if not np.all(inside):
             k = int(np.argmin(inside))
@@ -672,6 +676,32 @@ class Scene:
             ext = (hi - lo)[: self.dim] + 2 * (R + self.dx)
             n += int(np.prod(np.floor(ext / self.dx + 1e-6)))
         return n + sum(len(s[1]) for s in self._wall_specs if s[0] == "points")
+
+    def _check_coincident(self, allx, dlo, period):
+        """A ConfigError naming a particle placed by add_fluid_particles / add_wall_particles that coincides (within
+        1e-3 dx) with another particle of the scene: two particles on one site never separate."""
+        if not self._explicit:
+            return
+        dim, q = self.dim, 1e-3 * self.dx
+
+        def keys(x):
+            x = np.array(x[:, :dim], np.float64)
+            for a in range(dim):
+                if period[a] > 0:
+                    x[:, a] = dlo[a] + np.mod(x[:, a] - dlo[a], period[a])
+            return np.round(x / q).astype(np.int64)
+
+        uniq, counts = np.unique(keys(allx), axis=0, return_counts=True)
+        shared = {tuple(u) for u in uniq[counts > 1]}
+        if not shared:
+            return
+        for pts, what in self._explicit:
+            hit = [i for i, row in enumerate(keys(pts)) if tuple(row) in shared]
+            if hit:
+                i = hit[0]
+                raise ConfigError(f"scene {self.name!r}: {what} particle {i} at {np.round(pts[i, :dim], 6).tolist()} "
+                                  f"coincides with another particle ({len(hit)} such of {len(pts)}): two particles on "
+                                  "one site never separate; move or drop them")
 
     def _check_count(self, n, what):
         """Refuse, before allocating, a particle count beyond what this machine's memory holds (max_particles,
