@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 import sys
 import time as _time
 from dataclasses import dataclass, field, replace
@@ -30,6 +29,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from warp_sph.errors import ConfigError
+from warp_sph.io.run_dir import check_one_scene, snapshot_files
 from warp_sph.kernels.enums import Kind
 
 from . import colormaps
@@ -118,12 +118,10 @@ def snapshot_index(run_dir):
     """{K: path} of RUN_DIR/snapshot_K.h5."""
     if not os.path.isdir(run_dir):
         raise ConfigError(f"RUN_DIR {run_dir}: not a folder")
-    out = {}
-    for f in os.listdir(run_dir):
-        m = re.fullmatch(r"snapshot_(\d+)\.h5", f)
-        if m:
-            out[int(m.group(1))] = os.path.join(run_dir, f)
-    return out
+    found = snapshot_files(run_dir)
+    if found:
+        check_one_scene(run_dir, found)  # files of another run copied in: refused, naming them
+    return dict(found)
 
 
 def stage_path(run_dir):

@@ -302,3 +302,15 @@ def test_temporaries_of_dead_writers_are_removed(tmp_path, capsys):
     assert not dead.exists() and live.exists()
     _run(capsys, d, "0.001", "--overwrite")
     assert not live.exists()  # --overwrite deletes every file of the run it replaces
+
+
+def test_post_and_render_refuse_snapshots_of_another_scene(tmp_path, capsys):
+    d = _run(capsys, tmp_path / "r", "0.001")
+    other = tmp_path / "o"
+    rc, out, err = run_cli(capsys, "run", "hydrostatic_2d", "--device", "cpu", "--resolution", "10", "--quiet",
+                           "--t-end", "0.001", "--out", str(other))
+    assert rc == 0, err
+    os.replace(other / "snapshot_00001.h5", d / "snapshot_00005.h5")
+    for cmd in (["post", str(d), "--device", "cpu"], ["render", str(d), "--device", "cpu", "--frames", "last"]):
+        rc, out, err = run_cli(capsys, *cmd)
+        assert rc == 2 and _one_line(err) and "snapshot_00005.h5 (scene 'hydrostatic_2d')" in err, (cmd, err)

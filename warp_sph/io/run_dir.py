@@ -77,7 +77,21 @@ def snapshot_paths(run_dir) -> list:
     found = snapshot_files(run_dir)
     if not found:
         raise ConfigError(f"RUN_DIR {run_dir}: no snapshot_*.h5 files")
+    check_one_scene(run_dir, found)
     return found
+
+
+def check_one_scene(run_dir, found):
+    """A ConfigError where the snapshots of RUN_DIR are of more than one scene (files of another run copied in)."""
+    scenes = {}
+    for _, path in found:
+        scenes.setdefault(str((restart_attrs(path) or {}).get("scene")), []).append(os.path.basename(path))
+    if len(scenes) > 1:
+        main = max(scenes, key=lambda k: len(scenes[k]))
+        odd = sorted(f"{', '.join(v[:3])}{' ...' if len(v) > 3 else ''} (scene {k!r})" for k, v in scenes.items()
+                     if k != main)
+        raise ConfigError(f"RUN_DIR {run_dir}: its snapshots are of {len(scenes)} scenes: {'; '.join(odd)} beside "
+                          f"{len(scenes[main])} of scene {main!r}; one folder holds one run: move the others out")
 
 
 def describe_run(out_dir) -> str:
