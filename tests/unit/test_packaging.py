@@ -66,15 +66,22 @@ def _source_copy(dst):
 
 
 def _see_system_packages(py):
-    """Let the venv of `py` import this interpreter's packages (warp-lang, numpy, h5py, usd-core: not downloaded
-    again) by a plain path entry.  Not --system-site-packages: that also runs the system's .pth files, among them
-    the finder of an editable warp_sph install, which would supply every module the wheel lacks."""
-    import site
+    """Let the venv of `py` import the dependencies this interpreter has (warp-lang, numpy, h5py, usd-core: not
+    downloaded again) by plain path entries to their folders.  Not --system-site-packages: that also runs the
+    system's .pth files, among them the finder of an editable warp_sph install, which would supply every module the
+    wheel lacks."""
+    import importlib.util
 
+    folders = []
+    for mod in ("warp", "numpy", "h5py", "pxr"):
+        spec = importlib.util.find_spec(mod)
+        if spec is not None and spec.origin:
+            folder = os.path.dirname(os.path.dirname(spec.origin))
+            folders += [folder] if folder not in folders else []
     venv_site = subprocess.run([str(py), "-c", "import site; print(site.getsitepackages()[0])"], capture_output=True,
                                text=True, check=True).stdout.strip()
-    with open(os.path.join(venv_site, "system_packages.pth"), "w") as f:
-        f.write("\n".join(site.getsitepackages() + [site.getusersitepackages()]) + "\n")
+    with open(os.path.join(venv_site, "dependencies.pth"), "w") as f:
+        f.write("\n".join(folders) + "\n")
 
 
 def test_wheel_installs_non_editable_and_runs(tmp_path):
