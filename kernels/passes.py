@@ -101,7 +101,7 @@ class PassConfig:
     free_surface: bool = True  # Marrone detection + projection of du
     shifting_terms: bool = True  # M2 and (with shifting_c2) C2 (the consistent-PST terms)
     shifting_c2: bool = True  # C2, the shifting flux of the continuity equation
-    shifting_m3: bool = True  # M3 = -rho u div(du)
+    shifting_m3: bool = False  # M3 = -rho u div(du)
     renormalise_gradients: bool = True  # L_i in grad u (docs/model.md#operators)
     viscous_morris: bool = False  # Morris 1997 Laplacian instead of eq. (4)
     shift_walls_in_sum: bool = False  # wall particles in the PST sum (else fluid only + wall projection)

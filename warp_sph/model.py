@@ -160,7 +160,11 @@ class Model:
     # projection) was measured worse in the hydrostatic tank: a downward shift along the side walls, a particle
     # through the bottom
     shifting_walls_in_sum: bool = True
-    shifting_m3: bool = True  # M3 (docs/model.md#shifting-terms)
+    # M3 = -rho u div(du), the other half of M2's quasi-Lagrangian pair (docs/model.md#shifting-terms).  Off by
+    # measurement (docs/decisions/019-m3-off-with-m2.md): alone it rescales u by -div(du) dt, an energy source (3D
+    # Taylor-Green 24^3 LES off: E_k rises from t = 0.25 to 0.75; the H_J/dx = 20 jet: 8.9 m/s at 1.0 s against the
+    # free-fall 4.0 m/s); shifting_terms=True with shifting_m3=True is the complete pair
+    shifting_m3: bool = False
     renormalise_velocity_gradient: bool = True  # L_i in grad u (docs/model.md#operators)
     # walls (docs/model.md#walls, docs/decisions/008-wall-pressure-clamp.md): lower bound of the extrapolated wall
     # pressure.  0 stops walls above a free surface from sucking fluid (the hydrostatic correction extrapolates

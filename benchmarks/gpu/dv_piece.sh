@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# One piece (at most WALL_S seconds of solver time) of a long davinci_jet run on the GPU machine (issue 33).
+# One piece (at most WALL_S seconds of solver time) of a long davinci_jet run on the GPU machine.
 #   bash benchmarks/gpu/dv_piece.sh RES PHASES T_END WALL_S [KEY=VALUE...]
 # `warp-sph run --resume --wall-limit WALL_S` in $DVDIR (default /tmp/dv_RES_PHASES): continues the run from its
 # checkpoint or last snapshot when there is one (a machine kept warm between calls keeps /tmp), else starts it; stops

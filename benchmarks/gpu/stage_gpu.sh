@@ -46,8 +46,9 @@ fi
 
 rm -rf .gpu/one && mkdir -p .gpu/one
 xz --x86 --lzma2=preset=9e,dict=512MiB -T1 -c "$tmp/x/warp/bin/warp.so" > .gpu/one/wso.xz
-(cd "$tmp/x" && tar -cJf "$root/.gpu/one/rest.tar.xz" --exclude=warp/bin/warp.so --exclude=warp/bin/warp-clang.so \
-  --exclude=warp/tests --exclude=warp/examples .)
+(cd "$tmp/x" && tar -cf - --exclude=warp/bin/warp.so --exclude=warp/bin/warp-clang.so --exclude=warp/tests \
+  --exclude=warp/examples --exclude='*.pyi' --exclude='warp/native/*.cpp' --exclude='warp/native/*.cu' . \
+  | xz -9e > "$root/.gpu/one/rest.tar.xz")  # the native library's own sources and the stubs are not needed to run
 # the runs' kernels, compiled here for sm_90 with the same Warp (the wheel's own warp-clang gives the CPU pass)
 # STAGE_JOBS: which runs' kernels to precompile (default "tgv acc"; "dv" = the single-phase davinci_jet run with the
 # CUDA defaults; "bench" = benchmarks/speed/bench_step.py's hashgrid_old and verlet paths)
@@ -68,6 +69,6 @@ xz -d -c .gpu/one/wso.xz > /tmp/site/warp/bin/warp.so
 for k in .gpu/one/kc*.tar.xz; do tar -xJf "$k" -C /tmp/kc; done
 echo "installed into /tmp/site: $(ls /tmp/site | tr '\n' ' '); kernel cache: $(ls /tmp/kc/* | wc -l) entries"
 EOF
-tree=$(git ls-files -z | xargs -0 du -cb | tail -1 | cut -f1); one=$(du -sb .gpu/one | cut -f1)
+tree=$(git ls-files -z | xargs -0 du -cb 2>/dev/null | tail -1 | cut -f1); one=$(du -sb .gpu/one | cut -f1)
 echo "one carry: $one B + tracked tree $tree B = $((one + tree)) B of 67108864"
 [ $((one + tree)) -lt 67108864 ] || { echo "too big for one call" >&2; exit 1; }

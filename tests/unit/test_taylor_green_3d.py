@@ -1,6 +1,6 @@
 """Scene taylor_green_3d (docs/validation.md#tgv3d) at a tiny size on the CPU: the initial state against the analytic
-field (E_k(0) = 0.125 V0^2, eps(0) = 2 nu <zeta> = 0.75/Re), a few steps without blow-up with E_k decaying, and the
-benchmark's peak finder on a known parabola.  The resolution study itself is GPU work (benchmarks/accuracy/tgv3d.py)."""
+field (E_k(0) = 0.125 V0^2, eps(0) = 2 nu <zeta> = 0.75/Re), a few steps without blow-up with E_k decaying, no energy
+gain in the laminar start with the defaults (and the gain of the M3 term alone), and the benchmark's peak finder on a known parabola.  The resolution study itself is GPU work (benchmarks/accuracy/tgv3d.py)."""
 import importlib.util
 import os
 
@@ -37,6 +37,29 @@ def test_a_few_steps(device, les):
     e = np.array(r["E_k"])
     assert len(e) == 4 and np.all(np.diff(e) < 0), e  # kinetic energy decays
     assert np.all(np.array(r["eps"]) > 0)
+
+
+def _energy_history(n, device, model, outputs=6, every=0.125):
+    scene = ws.scenes.load("taylor_green_3d", resolution=n, model=model)
+    metrics, scene.metrics = scene.metrics, None
+    sim = ws.Simulation(scene, device=device, quiet=True)
+    e = [metrics(sim.snapshot(order="solver"))["E_k"]]
+    for k in range(1, outputs + 1):
+        sim.run(t_end=every * k)
+        e.append(metrics(sim.snapshot(order="solver"))["E_k"])
+    return np.array(e)
+
+
+def test_m3_alone_gains_energy_and_the_default_does_not(device):
+    """The laminar start of the 3D vortex (16^3, LES off, t <= 0.75) only loses energy in a physical flow.  With the
+    shifting's M3 = -rho u div(du) on its own (without M2, its other half) E_k rises between outputs (measured on the
+    CPU: 0.124720 -> 0.124917 from t = 0.25 to 0.5); with the defaults it decays at every output
+    (docs/decisions/019-m3-off-with-m2.md)."""
+    off = dict(tgv3d.LES["off"])
+    gain = np.diff(_energy_history(16, device, dict(off, shifting_m3=True))).max()
+    assert gain > 5e-5, gain  # the plain M3 term injects energy
+    e = _energy_history(16, device, off)
+    assert np.all(np.diff(e) < 0), e
 
 
 def test_order_free_outputs_equal_the_snapshot_metrics(device):

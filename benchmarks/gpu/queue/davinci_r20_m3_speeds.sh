@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The single-phase davinci_jet at H_J/dx = 20 to t = 1.0 s with one model change each (acoustic Courant 1.0, no shifting, no Smagorinsky term): which of them removes the spurious speeds (max |u| 8.9 m/s at 1.0 s with the defaults against the seed's ~4 m/s and the free-fall 4.0 m/s); figures for docs/davinci.md
+# The single-phase davinci_jet at H_J/dx = 20 to t = 1.0 s with the shifting's M3 term on (the old default) and off (today's): max |u| against the seed's ~4 m/s and the free-fall 4.0 m/s (8.9 m/s at 1.0 s with M3 on, H100 2026-12-22); figures for docs/davinci.md and docs/decisions/019-m3-off-with-m2.md
+# priority: 2
 set -uo pipefail
 export PYTHONUNBUFFERED=1
 card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1); card=${card:-CPU}; echo "$card" > "$OUT/card.txt"
-variants=("cfl_acoustic=1.0" "shifting=none" "C_S=0")
+variants=("shifting_m3=true" "shifting_m3=false")
 for v in "${variants[@]}"; do
   d=/tmp/dv_src_${v//[=.]/_}; rm -rf "$d"
   timeout -k 10 -s INT 150 python3 -m warp_sph.cli run davinci_jet --resolution "${RES:-20}" --t-end "${T_END:-1.0}" \
