@@ -58,6 +58,14 @@ def build(resolution=None, model_overrides=None, radius=0.1, g=9.81, width=6.0, 
     if not isinstance(res, (int, float)) or res < 4:
         raise ws.ConfigError(f"resolution (R_b/dx) must be >= 4, got {res!r}")
     Rb = float(radius)
+    if not Rb > 0:
+        raise ws.ConfigError(f"radius must be > 0 m, got {radius!r}")
+    if not 1.0 < centre_height < height - 1.0:
+        raise ws.ConfigError(f"centre_height = {centre_height!r} (in bubble radii) must lie between 1 and height - 1 "
+                             f"= {height - 1.0:g}: the bubble would be cut by the floor or the lid")
+    if not width > 2.0:
+        raise ws.ConfigError(f"width = {width!r} (in bubble radii) must exceed 2: the bubble would be cut by the side "
+                             "walls")
     dx = Rb / res
     W, Ht, yc = width * Rb, height * Rb, centre_height * Rb
     xc = 0.5 * W

@@ -43,6 +43,9 @@ def build(resolution=None, model_overrides=None, L=1.0, g=1.0, a0=0.15, Re=420.0
         raise ws.ConfigError(f"pressure_datum must be 'top' or 'interface', got {pressure_datum!r}")
     if re_definition not in ("grenier", "pysph"):
         raise ws.ConfigError(f"re_definition must be 'grenier' or 'pysph', got {re_definition!r}")
+    if not abs(a0) < L:
+        raise ws.ConfigError(f"a0 = {a0!r} must satisfy |a0| < L = {L!r}: the interface y = L - a0 sin(2 pi x / L) "
+                             "would cross the bottom or the top wall")
     res = int(resolution or DEFAULT_RESOLUTION)
     dx = L / res
     nu = math.sqrt(g * L**3) / Re if re_definition == "grenier" else math.sqrt(0.5 * 2 * L * g) * 2 * L / Re

@@ -91,6 +91,33 @@ def _c0_max(model) -> float:
     return float(max(c for _, c, _, _ in model.phase_constants() if c is not None))
 
 
+MACH_START_MAX = 0.5  # a fluid particle starting faster than this fraction of its phase's c0 is refused
+
+
+def check_initial_mach(pset, phases):
+    """ConfigError naming c0 and the Mach number when a fluid particle starts at |u| > MACH_START_MAX c0 of its phase
+    (weakly-compressible SPH assumes Ma <~ 0.1; at Ma ~ 1 the first step blows up without saying why)."""
+    import numpy as np
+
+    from warp_sph.kernels.enums import Kind
+
+    fluid = np.asarray(pset.kind) == Kind.FLUID
+    if not np.any(fluid):
+        return
+    speed = np.linalg.norm(np.asarray(pset.v, dtype=np.float64)[fluid], axis=1)
+    ph = np.asarray(pset.phase)[fluid]
+    for c, (_rho0, c0, _gamma, _mu) in enumerate(phases):
+        sel = ph == c
+        if c0 is None or not np.any(sel):
+            continue
+        u = float(speed[sel].max())
+        if u > MACH_START_MAX * c0:
+            raise ConfigError(
+                f"the initial speed {u:.4g} m/s of phase {c} is Mach {u / c0:.3g} against its c0 = {c0:.4g} m/s: "
+                f"weakly-compressible SPH needs Mach <~ 0.1 (set c0 >= {10 * u:.4g} m/s, or U_max to the flow's speed "
+                f"so that the scene derives c0 from it); above Mach {MACH_START_MAX} the run is refused")
+
+
 def check_fixed_dt(model, h: float):
     """ConfigError naming Model.dt when a fixed step is above the acoustic CFL limit of the scheme at smoothing
     length h (docs/model.md#time-step: dt <= cfl h / c0, with the largest c0 of the phases), unless dt_unsafe is set."""

@@ -29,7 +29,11 @@ from .open_boundary import (OpenBoundary, inlet_buffer_particles, inlet_site_pha
 _FACES = ("-x", "+x", "-y", "+y", "-z", "+z")
 
 
+FILL_WARN = 0.95  # a fluid box filled below this fraction of its volume by the lattice is a warning
+
+
 @dataclass
+
 class ParticleSet:
     """Host-side particle arrays of a built scene (float32/int32, positions always 3-component)."""
 
@@ -645,7 +649,20 @@ class Scene:
                     warnings.warn(f"scene {self.name!r}: fluid box {self._box_text(flo, fhi)} lies outside every "
                                   "wall box (intended for a free jet; otherwise it falls out of the domain)",
                                   stacklevel=3)
+        self._check_fill(boxes)
         self._check_periodic_lengths(walls, boxes)
+
+    def _check_fill(self, boxes):
+        """A warning for every fluid box the dx lattice fills to less than FILL_WARN of its volume (a box a
+        fractional number of dx long: the lattice stops at the last whole cell), naming the volume built."""
+        for lo, hi in boxes:
+            cells = (hi[: self.dim] - lo[: self.dim]) / self.dx
+            frac = float(np.prod(np.floor(cells + 1e-6) / cells))
+            if frac < FILL_WARN:
+                warnings.warn(f"scene {self.name!r}: fluid box {self._box_text(lo, hi)} is "
+                              f"{' x '.join(f'{c:.3g}' for c in cells)} dx at dx = {self.dx:.6g} m; the lattice fills "
+                              f"{frac:.3f} of its volume (a resolution that makes its sides whole multiples of dx "
+                              "builds it all)", stacklevel=3)
 
     def _check_periodic_lengths(self, walls, boxes):
         if not any(self.periodic):

@@ -30,7 +30,7 @@ from .io.run_dir import CHECKPOINT, RunLock, check_out_dir, check_restart_folder
 from .model import Model
 from .performance import Performance
 from .post.diagnostics import snapshot_diagnostics
-from .resolve import check_fixed_dt, resolve
+from .resolve import check_fixed_dt, check_initial_mach, resolve
 from .restart import load_restart, previous_summary
 from .run_guard import RunGuard
 from .scene import ParticleSet, Scene
@@ -165,6 +165,7 @@ class Simulation:
         check_fixed_dt(pset.model, pset.h)  # a fixed dt above the acoustic CFL limit: refused before any step
         self.pset = pset
         self.resolved = resolve(pset.model, pset)
+        check_initial_mach(pset, self.resolved.phases)  # a start far above the weakly-compressible range: refused
         self.quiet = quiet
         self.check_every = _positive_int("check_every", check_every)
         self.progress_interval = progress_interval

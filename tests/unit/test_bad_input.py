@@ -91,3 +91,46 @@ def test_sigterm_during_post_says_what_is_left(tmp_path):
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert p.returncode == 143, p.stderr
     assert "terminated (SIGTERM) during post" in p.stderr and "run the command again" in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("res, frac", [("15", "0.933"), ("2.5", "0.640")])
+def test_a_resolution_that_does_not_fit_the_geometry_says_what_it_builds(tmp_path, capsys, res, frac):
+    """dam_break_2d's column is resolution/2 x resolution dx: an odd or fractional resolution leaves a part of a cell
+    unfilled on a side, and the run says how much of the column it builds."""
+    rc, out, err = run_cli(capsys, "run", "dam_break_2d", "--device", "cpu", "--resolution", res, "--t-end", "0.0005",
+                           "--quiet", "--out", str(tmp_path / res))
+    assert rc == 0, err
+    assert _one_line(err), err
+    assert err.startswith("warp-sph: warning: ") and f"fills {frac} of its volume" in err, err
+
+
+def test_a_resolution_that_fits_builds_it_all_without_a_warning():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ps = ws.scenes.load("dam_break_2d", resolution=16).build()
+    a = 0.05715  # the column's width; height 2a
+    assert ps.n_fluid * ps.dx**2 == pytest.approx(2 * a * a, rel=1e-9)
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["rayleigh_taylor_2d", "--set", "a0=3"], "a0"),
+    (["bubble_rise_2d", "--set", "centre_height=0.5"], "centre_height"),
+    (["bubble_rise_2d", "--set", "width=1.5"], "width"),
+])
+def test_scene_parameters_that_cut_the_geometry_are_refused(tmp_path, capsys, argv, needle):
+    rc, out, err = run_cli(capsys, "run", *argv, "--device", "cpu", "--out", str(tmp_path / "o"))
+    assert rc == 2 and _one_line(err) and needle in err, err
+
+
+def test_a_start_far_above_the_sound_speed_is_refused_naming_c0_and_the_mach_number():
+    s = ws.Scene(dim=2, dx=0.01, model=ws.Model(c0=20.0))
+    s.add_fluid_box((0.0, 0.0), (0.2, 0.2), velocity=(100.0, 0.0))
+    s.add_wall_box((-0.05, -0.05), (0.5, 0.5))
+    with pytest.raises(ws.ConfigError, match=r"100 m/s of phase 0 is Mach 5 against its c0 = 20 m/s"):
+        ws.Simulation(s, device="cpu", quiet=True)
+    s2 = ws.Scene(dim=2, dx=0.01, model=ws.Model(c0=20.0))  # Mach 0.1: runs
+    s2.add_fluid_box((0.0, 0.0), (0.2, 0.2), velocity=(2.0, 0.0))
+    s2.add_wall_box((-0.05, -0.05), (0.5, 0.5))
+    ws.Simulation(s2, device="cpu", quiet=True).advance(1)
