@@ -9,7 +9,8 @@ shifting    Sun 2019 particle shifting and Marrone free-surface detection (docs/
 boundary    Adami 2012 dummy-wall extrapolation (docs/model.md#walls)
 passes      fused neighbour-loop kernels, built per physics configuration with ``wp.static``
 integrate   RK stage updates, device-side time step, blow-up checks (docs/model.md#time-integration)
-"""
-import warp as wp
 
-wp.config.enable_backward = False
+Each module that defines kernels or functions sets its own Warp options (``wp.set_module_options``; the kernels
+made by factories with ``module="unique"`` pass ``module_options``): forward only, no adjoints.  Importing the package
+changes nothing in ``wp.config``.
+"""

@@ -2,6 +2,9 @@
 the EOS is evaluated in float64 because (1 + rho'/rho0)^gamma - 1 loses digits in float32."""
 import warp as wp
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 @wp.func
 def tait_pressure(rhop: float, rho0: float, c0: float, gamma: float):

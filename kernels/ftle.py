@@ -19,6 +19,9 @@ from .params import SPHParams
 from .shifting import completed_min_eigenvalue
 from .terms import renormalisation_matrix_term
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 # ---------------------------------------------------------------- formulas
 @wp.func
@@ -90,7 +93,7 @@ def build_ftle(dim: int, periodic: bool):
 
     ftle_loop = neighbour_loop(ftle_pair, FtleCtx, FtleAcc, dim, periodic, False)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def ftle(
         nb: Neighbours,
         x0: wp.array(dtype=wp.vec3),

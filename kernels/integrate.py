@@ -5,6 +5,9 @@ import warp as wp
 
 from .params import FLUID, INLET, SPHParams
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 ERR_NAN = wp.constant(0)
 ERR_DENSITY = wp.constant(1)
 ERR_DOMAIN = wp.constant(2)

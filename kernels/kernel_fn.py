@@ -4,6 +4,9 @@ import math
 
 import warp as wp
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 def wendland_c2_alpha(dim: int, h: float) -> float:
     """Normalisation alpha_n of the Wendland C2 kernel: 7/(4 pi h^2) in 2D, 21/(16 pi h^3) in 3D."""

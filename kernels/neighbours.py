@@ -32,6 +32,9 @@ import warp as wp
 
 from .params import SPHParams, is_wall, periodic_image, periodic_image_within
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 CHUNK = 32  # particles per chunk of the list layout (one warp)
 
 
@@ -120,7 +123,7 @@ def build_list_kernel(dim: int, periodic: bool):
     NIMG = 3**dim if periodic else 1
     IMG0 = 9 if dim == 2 else 0
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def build_verlet_list(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),

@@ -19,6 +19,9 @@ from .eos import tait_density_perturbation
 from .kernel_fn import wendland_c2
 from .params import FLUID, INLET, OUTLET, SPHParams
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 DEAD = wp.constant(int(Kind.DEAD))
 OB_INLET = wp.constant(int(BoundaryKind.INLET))
 OB_OUTLET = wp.constant(int(BoundaryKind.OUTLET))

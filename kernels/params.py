@@ -3,6 +3,9 @@ import warp as wp
 
 from .enums import Kind
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 @wp.struct
 class SPHParams:

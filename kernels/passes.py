@@ -75,6 +75,9 @@ from .terms import (
     wall_normal_velocity,
 )
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 DIFFUSION_NONE = 0
 DIFFUSION_CLASSICAL = 1
 DIFFUSION_LES = 2
@@ -158,7 +161,7 @@ def build_passes(cfg: PassConfig):
         return neighbour_loop(pair, Ctx, Acc, DIM, PERIODIC, LIST)
 
     # ------------------------------------------------------------------ eos
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def eos(kind: wp.array(dtype=wp.int32), phase: wp.array(dtype=wp.int32), rhop: wp.array(dtype=float),
             p: wp.array(dtype=float), prm: SPHParams):
         i = wp.tid()
@@ -216,7 +219,7 @@ def build_passes(cfg: PassConfig):
 
     walls_loop = loop_of(walls_pair, WallsCtx, WallsAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def walls(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -348,7 +351,7 @@ def build_passes(cfg: PassConfig):
 
     gradients_loop = loop_of(gradients_pair, GradCtx, GradAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def gradients(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -505,7 +508,7 @@ def build_passes(cfg: PassConfig):
 
     free_surface_loop = loop_of(free_surface_pair, ScanCtx, ScanAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def free_surface(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -562,7 +565,7 @@ def build_passes(cfg: PassConfig):
 
     mark_vicinity_loop = loop_of(mark_vicinity_pair, ClassCtx, ClassAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def mark_vicinity(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -598,7 +601,7 @@ def build_passes(cfg: PassConfig):
 
     vicinity_loop = loop_of(vicinity_pair, ClassCtx, ClassAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def shift(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -819,7 +822,7 @@ def build_passes(cfg: PassConfig):
 
     rhs_loop = loop_of(rhs_pair, RhsCtx, RhsAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def rhs(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),

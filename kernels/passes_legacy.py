@@ -68,6 +68,9 @@ from .terms import (
     wall_normal_velocity,
 )
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 DIFFUSION_NONE = 0
 DIFFUSION_CLASSICAL = 1
 DIFFUSION_LES = 2
@@ -142,7 +145,7 @@ def build_passes(cfg: PassConfig):
     OPEN = cfg.open_boundaries
 
     # ------------------------------------------------------------------ eos
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def eos(kind: wp.array(dtype=wp.int32), phase: wp.array(dtype=wp.int32), rhop: wp.array(dtype=float),
             p: wp.array(dtype=float), prm: SPHParams):
         i = wp.tid()
@@ -157,7 +160,7 @@ def build_passes(cfg: PassConfig):
                 p[i] = tait_pressure(rhop[i], prm.rho0, prm.c0, prm.gamma)
 
     # ------------------------------------------------------------------ walls (Adami 2012, docs/model.md#walls)
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def walls(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -235,7 +238,7 @@ def build_passes(cfg: PassConfig):
             v_ext[i] = v[i]
 
     # ------------------------------------------------------------------ pass A: gradients and raw shifting
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def gradients(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -400,7 +403,7 @@ def build_passes(cfg: PassConfig):
                 wall_dir_out[i] = swall
 
     # -------------------------------------------------- pass B: free-surface class (docs/model.md#free-surface)
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def free_surface(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -449,7 +452,7 @@ def build_passes(cfg: PassConfig):
         fs_out[i] = cls
 
     # ------------------------------------------------------------------ pass B2: vicinity, scattered (performance)
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def mark_vicinity(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -482,7 +485,7 @@ def build_passes(cfg: PassConfig):
                                 fs[j] = FS_VICINITY
 
     # ------------------------------------------------------------------ pass C: vicinity + du modification
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def shift(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -538,7 +541,7 @@ def build_passes(cfg: PassConfig):
         fs[i] = cls
 
     # ------------------------------------------------------------------ pass D: right-hand sides (eq. 2-5)
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def rhs(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),

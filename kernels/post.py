@@ -17,6 +17,9 @@ from .params import FLUID, SPHParams
 from .shifting import completed_min_eigenvalue, guarded_inverse
 from .terms import renormalisation_matrix_term, strain_rate_norm, velocity_gradient_term
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 # ---------------------------------------------------------------- formulas
 @wp.func
@@ -90,7 +93,7 @@ def build_diagnostics(dim: int, periodic: bool, multiphase: bool):
 
     diagnostics_loop = neighbour_loop(diagnostics_pair, DiagCtx, DiagAcc, dim, periodic, False)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def diagnostics(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),

@@ -5,6 +5,9 @@ import warp as wp
 
 from .params import FLUID
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 @wp.kernel
 def grid_order(grid: wp.uint64, perm: wp.array(dtype=wp.int32)):

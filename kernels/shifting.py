@@ -4,6 +4,9 @@ import warp as wp
 
 from .enums import SurfaceClass
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 # free-surface classes: the numbers of kernels/enums.py SurfaceClass
 FS_INTERIOR = wp.constant(int(SurfaceClass.INTERIOR))
 FS_VICINITY = wp.constant(int(SurfaceClass.VICINITY))

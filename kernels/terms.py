@@ -6,6 +6,9 @@ Each function returns the contribution of one neighbour j to particle i; the cal
 """
 import warp as wp
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 # ----------------------------------------------------- continuity (docs/model.md#continuity, #density-diffusion; C1-C3)
 @wp.func

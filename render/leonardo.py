@@ -15,6 +15,9 @@ import math
 import numpy as np
 import warp as wp
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 PAPER = (0.91, 0.84, 0.68)
 INK = (0.29, 0.17, 0.08)
 CREASE_DEG = 35.0

@@ -23,6 +23,9 @@ import warp as wp
 
 from warp_sph.errors import ConfigError
 
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 OPAQUE, WATER, GLASS = wp.constant(0), wp.constant(1), wp.constant(2)
 SPHERES = wp.constant(1000)  # part id of the spheres in the G-buffer
 MAX_LAYERS = wp.constant(8)  # translucent surfaces a ray passes before it stops

@@ -20,6 +20,9 @@ import warp as wp
 
 import warp_sph as ws
 
+# forward-only kernels, as the package's own (a module option; wp.config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 @wp.kernel
 def candidate_flags(grid: wp.uint64, x: wp.array(dtype=wp.vec3), R: float, kmax: int,

@@ -39,6 +39,9 @@ import warp as wp
 import warp_sph as ws
 from warp_sph.device import resolve_device
 
+# forward-only kernels, as the package's own (a module option; wp.config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 # dam_break_3d: fluid column 0.4 x 0.6 x 0.6 m, resolution = 0.6 / dx  =>  N_fluid = 0.6667 res^3
 COLUMN_VOLUME_OVER_H3 = 0.4 * 0.6 * 0.6 / 0.6**3
 

@@ -33,6 +33,9 @@ from warp_sph.kernels.terms import (  # noqa: E402
     viscous_smagorinsky,
 )
 
+# forward-only kernels, as the package's own (a module option; wp.config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 DEV = "cpu"
 
 

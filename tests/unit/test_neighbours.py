@@ -16,6 +16,9 @@ wp.init()
 from warp_sph.kernels.params import SPHParams, periodic_image  # noqa: E402
 from warp_sph.neighbours import NeighbourGrid, grid_dims  # noqa: E402
 
+# forward-only kernels, as the package's own (a module option; wp.config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 DEV = "cpu"
 MAXN = wp.constant(96)  # neighbour-list capacity per point
 BAND = 1e-5  # relative half-width of the "r == R" band left out of the comparison

@@ -10,6 +10,9 @@ import warp_sph as ws
 from warp_sph import validation as V
 from warp_sph.kernels.terms import sigma_model_rate, smagorinsky_viscosity, strain_rate_norm
 
+# forward-only kernels, as the package's own (a module option; wp.config is left alone)
+wp.set_module_options({"enable_backward": False})
+
 
 @wp.kernel
 def _rates(G: wp.array(dtype=wp.mat33), sigma: wp.array(dtype=float), norm_D: wp.array(dtype=float)):
