@@ -9,7 +9,7 @@ Particle i sits at r_i at t0 and at X_i at t0 + T.  Over the neighbours j of i a
 Conventions as in terms.py: x_ji = r_j - r_i, gW = grad_i W_ij (points from i towards j).  F_raw = Phi M for an affine
 flow map X = Phi r + b, so F = F_raw M^-1 = Phi wherever M is invertible (truncated supports included).
 """
-from functools import lru_cache
+from functools import cache
 
 import warp as wp
 
@@ -75,7 +75,7 @@ class FtleAcc:
     Fr: wp.mat33  # un-renormalised flow-map gradient
 
 
-@lru_cache(maxsize=None)
+@cache
 def build_ftle(dim: int, periodic: bool):
     """The FTLE kernel for one (dim, periodic) configuration (periodic: image queries at t0, nearest image at t1)."""
 

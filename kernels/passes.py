@@ -18,7 +18,7 @@ kernels/neighbours.py, over the hash grid or (cfg.neighbour_list) the Verlet lis
 operations of the pre-issue-32 loop bodies (kernels/passes_legacy.py) in the same order: the sums are bitwise equal.
 """
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import warp as wp
 
@@ -48,17 +48,18 @@ from .terms import (
     continuity_shifting_flux_difference,
     delta_les_diffusion,
     density_weighted_pressure_sum,
-    interface_repulsion,
-    interface_repulsion_weighted,
+    harmonic_mean,
     impedance_pressure_sum,
     impedance_velocity_weight,
-    harmonic_mean,
+    interface_repulsion,
+    interface_repulsion_weighted,
     les_delta_coefficient,
     les_density_viscosity,
+    molteni_density_difference,
+    no_slip_wall_velocity,
     plain_pressure_sum,
     pressure_force,
     renormalisation_matrix_term,
-    molteni_density_difference,
     renormalised_density_difference,
     shifting_momentum_divergence,
     shifting_momentum_flux,
@@ -67,12 +68,11 @@ from .terms import (
     smagorinsky_viscosity,
     strain_rate_norm,
     tensile_switch_pressure,
-    wall_pressure_sum,
     velocity_gradient_term,
-    viscous_smagorinsky,
     viscous_morris,
-    no_slip_wall_velocity,
+    viscous_smagorinsky,
     wall_normal_velocity,
+    wall_pressure_sum,
 )
 
 # forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
@@ -122,7 +122,7 @@ class PassConfig:
     neighbour_list: bool = False  # performance only: the loops run over the Verlet list (kernels/neighbours.py)
 
 
-@lru_cache(maxsize=None)
+@cache
 def build_passes(cfg: PassConfig):
     DIM = cfg.dim
     PERIODIC = cfg.periodic

@@ -15,7 +15,7 @@ is not compiled into its kernels.  Passes, in order (right: the seed's equation 
     rhs           d rho/dt and du/dt: C1-C3, M1-M3, viscous + Smagorinsky, gravity     (seed eq. 2-5)
 """
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import warp as wp
 
@@ -44,15 +44,16 @@ from .terms import (
     continuity_shifting_flux_difference,
     delta_les_diffusion,
     density_weighted_pressure_sum,
+    harmonic_mean,
     interface_repulsion,
     interface_repulsion_weighted,
-    harmonic_mean,
     les_delta_coefficient,
     les_density_viscosity,
+    molteni_density_difference,
+    no_slip_wall_velocity,
     plain_pressure_sum,
     pressure_force,
     renormalisation_matrix_term,
-    molteni_density_difference,
     renormalised_density_difference,
     shifting_momentum_divergence,
     shifting_momentum_flux,
@@ -60,12 +61,11 @@ from .terms import (
     smagorinsky_viscosity,
     strain_rate_norm,
     tensile_switch_pressure,
-    wall_pressure_sum,
     velocity_gradient_term,
-    viscous_smagorinsky,
     viscous_morris,
-    no_slip_wall_velocity,
+    viscous_smagorinsky,
     wall_normal_velocity,
+    wall_pressure_sum,
 )
 
 # forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
@@ -111,7 +111,7 @@ class PassConfig:
     open_boundaries: bool = False  # inlet/outlet buffer particles act as fluid neighbours (docs/open-boundaries.md)
 
 
-@lru_cache(maxsize=None)
+@cache
 def build_passes(cfg: PassConfig):
     DIM = cfg.dim
     NIMG = 3**DIM if cfg.periodic else 1

@@ -7,7 +7,7 @@
 
 Conventions as in terms.py: x_ji = r_j - r_i, gW = grad_i W_ij, V_j = m_j / rho_j, G[a, b] = d u_a / d x_b.
 """
-from functools import lru_cache
+from functools import cache
 
 import warp as wp
 
@@ -55,7 +55,7 @@ def shepard_weight(r: float, h: float, alpha: float, V_j: float):
 
 
 # ---------------------------------------------------------------- per-particle diagnostics
-@lru_cache(maxsize=None)
+@cache
 def build_diagnostics(dim: int, periodic: bool, multiphase: bool):
     """The diagnostics kernel for one (dim, periodic, multiphase) configuration."""
     DET_MIN = 1.0e-3 if dim == 2 else 1.0e-4

@@ -254,7 +254,7 @@ def transmittance(sc: SceneArrays, o: wp.vec3, l: wp.vec3, eps: float, a0: float
     # fraction of the light reaching o along l: product of (1 - opacity) of the surfaces in between
     tr = float(1.0)
     p = o
-    for k in range(MAX_LAYERS):
+    for _layer in range(MAX_LAYERS):
         h = closest_hit(sc, p, l, 1.0e30)
         if h.part < 0:
             break
@@ -304,7 +304,7 @@ def render_kernel(sc: SceneArrays, width: int, height: int, samples: int, seed: 
         col = wp.vec3(0.0)
         trans = float(1.0)
         t_acc = float(0.0)
-        for layer in range(MAX_LAYERS):
+        for _layer in range(MAX_LAYERS):
             h = closest_hit(sc, o, d, 1.0e30)
             if h.part < 0:
                 break

@@ -19,9 +19,9 @@ import warp as wp
 from warp_sph.errors import ConfigError
 from warp_sph.kernels.kernel_fn import wendland_c2_alpha
 from warp_sph.kernels.post import sample_grid
+from warp_sph.post.sampling import ParticleField, fluid_images, periodic_box
 
 from .figure import DPI, font_size, mpl_cmap, new_figure, plane_image, require_matplotlib, save_figure
-from warp_sph.post.sampling import ParticleField, fluid_images, periodic_box
 
 FIELDS = ("speed", "vorticity")
 NO_DATA = (1.0, 1.0, 1.0)  # outside the fluid: the page colour, as in the seed

@@ -278,7 +278,7 @@ def _triangulate(counts, idx):
         return idx.reshape(-1, 3).astype(np.int32)
     start = np.concatenate([[0], np.cumsum(counts)[:-1]])
     tris = [np.stack([np.full(c - 2, idx[s]), idx[s + 1:s + c - 1], idx[s + 2:s + c]], axis=1)
-            for s, c in zip(start, counts) if c >= 3]
+            for s, c in zip(start, counts, strict=True) if c >= 3]
     return np.concatenate(tris).astype(np.int32) if tris else np.zeros((0, 3), np.int32)
 
 

@@ -3,8 +3,8 @@ attributes DESCRIPTION, DEFAULT_RESOLUTION, T_END (default end time), OUTPUT_EVE
 from __future__ import annotations
 
 import importlib
-import json
 import inspect
+import json
 import math
 
 from warp_sph.errors import ConfigError

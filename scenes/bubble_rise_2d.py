@@ -44,7 +44,7 @@ def air_components(xa, link):
 
     d2 = np.sum((xa[:, None, :2] - xa[None, :, :2]) ** 2, axis=-1)
     ii, jj = np.nonzero(np.triu(d2 < link * link, 1))
-    for a, b in zip(ii, jj):
+    for a, b in zip(ii, jj, strict=True):
         ra, rb = find(a), find(b)
         if ra != rb:
             parent[ra] = rb

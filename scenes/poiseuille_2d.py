@@ -1,6 +1,5 @@
 """Plane Poiseuille flow (Morris et al. 1997; docs/validation.md#poiseuille): plates y = 0 and L, periodic x, body
 force F.  resolution = particles across the channel."""
-import math
 
 import numpy as np
 

@@ -1,5 +1,4 @@
 """2D Taylor-Green vortex in a periodic unit box (docs/validation.md#taylor-green); resolution = particles per side."""
-import math
 
 import numpy as np
 

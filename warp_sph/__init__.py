@@ -15,7 +15,9 @@ from .performance import Performance
 from .scene import ParticleSet, Scene
 from .simulation import Simulation
 
-from . import scenes  # noqa: E402  (warp_sph.scenes, installed from scenes/)
+# isort: split
+# last: the scenes (warp_sph.scenes, installed from scenes/) import this facade
+from . import scenes
 
 __all__ = ["Model", "Phase", "Performance", "Scene", "ParticleSet", "lattice_box", "Simulation", "Kind", "SurfaceClass", "CapacityError", "ConfigError", "SimulationBlowUp", "WarpSPHError", "scenes"]
 __version__ = "0.1.0"

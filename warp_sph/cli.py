@@ -510,7 +510,6 @@ def _check_output_count(span, every, dt_est, n_particles, dim, quiet):
 def _check_restart_parameters(path, name, params):
     """--restart with scene parameters: they must be those the snapshot's run was built with (a restart continues
     its particles); a snapshot that does not record them cannot take any."""
-    import json
 
     from warp_sph.errors import ConfigError
     from warp_sph.io.hdf5 import read_snapshot

@@ -10,8 +10,7 @@ import dataclasses
 import difflib
 import math
 import numbers
-from dataclasses import dataclass, field
-from typing import Optional
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -46,7 +45,7 @@ class Phase:
 
     name: str = "air"
     rho0: float = 1.2
-    c0: Optional[float] = None
+    c0: float | None = None
     gamma: float = 1.4
     mu: float = 1.8e-5
 
@@ -72,11 +71,11 @@ class Model:
 
     # fluid (docs/model.md#constants, #eos)
     rho0: float = 1000.0
-    c0: Optional[float] = None  # speed of sound; scenes set it from 10 max(U, sqrt(gH)) (docs/model.md#sound-speed)
+    c0: float | None = None  # speed of sound; scenes set it from 10 max(U, sqrt(gH)) (docs/model.md#sound-speed)
     gamma: float = 7.0
     mu: float = 0.0  # dynamic viscosity [Pa s]
     # kernel (docs/model.md#kernel): h = h_factor dx; default 2.0 in 2D (R = 4 dx), 1.5 in 3D (R = 3 dx)
-    h_factor: Optional[float] = None
+    h_factor: float | None = None
     # density diffusion (docs/model.md#density-diffusion): "les" (eq. 3), "classical" (delta h c0, Antuono 2012),
     # "molteni" (delta h c0 with the un-renormalised psi_ji = 2 (rho_j - rho_i) r_ji/|r_ji|^2 of Molteni & Colagrossi
     # 2009: a baseline that drifts in hydrostatics, tests/stability) or "none"
@@ -91,7 +90,7 @@ class Model:
     # for his C_S = 0.165, scaled to our C_S = 0.18
     sgs_model: str = "smagorinsky"
     C_sigma: float = 1.5
-    les_length: Optional[float] = None  # filter length l [m]; default: the kernel support radius R
+    les_length: float | None = None  # filter length l [m]; default: the kernel support radius R
     # readings of nu^delta (docs/decisions/001-nu-delta-cap.md).  delta_length_dx = l_delta / dx, the length in
     # nu^delta = (C_delta l_delta)^2 ||D|| (None: l_delta = l, as in mu^T).  delta_cap: nu^delta <= delta_cap h c0
     # (c0 of phase 0; None = no cap, the seed's printed eq. 3).  Default 0.1, the classical delta-SPH level, by
@@ -99,8 +98,8 @@ class Model:
     # resolution, and the davinci_jet proxy (H_J/dx = 5) ran at dt 2.6e-4 s before impact and collapsed below
     # 6.7e-5 s at it (acoustic 2.2e-3 s); with the cap it runs at the acoustic dt through the impact and the
     # validation cases pass as before
-    delta_length_dx: Optional[float] = None
-    delta_cap: Optional[float] = 0.1
+    delta_length_dx: float | None = None
+    delta_cap: float | None = 0.1
     # viscous operator: "delta_sph" = eq. (4), K (mu + mu^T) pi_ij grad W (angular-momentum conserving);
     # "morris" = Morris 1997 Laplacian (exact on a lattice; eq. 4 is 4% weak at h = 2 dx for a unidirectional shear).
     # Either way the fluid-wall pairs of no-slip walls take the Morris form (their extrapolated velocity is built for it)
@@ -127,7 +126,7 @@ class Model:
     # particle shifting (docs/model.md#shifting)
     shifting: str = "sun2019"
     shifting_every_stage: bool = True
-    U_max: Optional[float] = None  # reference maximum speed for the PST; scenes set it
+    U_max: float | None = None  # reference maximum speed for the PST; scenes set it
     R_pst: float = 0.2
     n_pst: float = 4.0
     # dr in the correction term R (W_ij / W(dr))^n: "initial" (the lattice spacing, Sun 2019) or "local"
@@ -169,7 +168,7 @@ class Model:
     # walls (docs/model.md#walls, docs/decisions/008-wall-pressure-clamp.md): lower bound of the extrapolated wall
     # pressure.  0 stops walls above a free surface from sucking fluid (the hydrostatic correction extrapolates
     # negative pressure into the air); None = unbounded, for enclosed flows with negative gauge pressure.
-    wall_pressure_min: Optional[float] = 0.0
+    wall_pressure_min: float | None = 0.0
     # time integration (docs/model.md#time-integration)
     integrator: str = "rk4"
     cfl_acoustic: float = 1.0
@@ -178,8 +177,8 @@ class Model:
     # coefficient of the delta-diffusion limit dt <= cfl_delta h^2 / max nu^delta (docs/decisions/002-cfl-delta.md).
     # 0.25: the 2D dam break with the LES term blew up at 1.0 and ran at 0.3 (RK4; docs/model.md#time-step)
     cfl_delta: float = 0.25
-    dt: Optional[float] = None  # fixed time step (disables the adaptive limits); None = adaptive
-    dt_max: Optional[float] = None
+    dt: float | None = None  # fixed time step (disables the adaptive limits); None = adaptive
+    dt_max: float | None = None
     # a fixed dt whose acoustic Courant number dt max(c0)/h exceeds CFL_ACOUSTIC_MAX is refused as CFL-unsafe at the
     # start of a run (check_fixed_dt); dt_unsafe=True runs it anyway (the blow-up detector's own tests)
     dt_unsafe: bool = False
@@ -311,13 +310,13 @@ class Model:
             raise ConfigError("Model.lambda_surface <= Model.lambda_candidate required")
 
     def _check_types(self):
-        """Every float field (and Optional[float] one, unless None) a finite real number of any type (stored as a
+        """Every float field (and `float | None` one, unless None) a finite real number of any type (stored as a
         float), every bool field a bool: NaN, infinity, strings and bools-for-numbers are a ConfigError naming the
-        field."""
+        field.  The field types are the annotations' text (``from __future__ import annotations``)."""
         for f in dataclasses.fields(self):
             val = getattr(self, f.name)
-            if f.type in ("float", "Optional[float]"):
-                if val is None and f.type == "Optional[float]":
+            if f.type in ("float", "float | None"):
+                if val is None and f.type == "float | None":
                     continue
                 if not (_is_real(val) and math.isfinite(val)):
                     raise ConfigError(f"Model.{f.name} must be a finite number, got {val!r}")
@@ -328,7 +327,7 @@ class Model:
             object.__setattr__(self, "rho_ratio_bounds", tuple(self.rho_ratio_bounds))
 
     # ------------------------------------------------------------------ helpers
-    def replace(self, **changes) -> "Model":
+    def replace(self, **changes) -> Model:
         """A copy with some fields changed (validated)."""
         Model.check_changes(changes, "Model.replace")
         return dataclasses.replace(self, **changes)
@@ -358,7 +357,7 @@ class Model:
         return d
 
     @staticmethod
-    def from_dict(d: dict) -> "Model":
+    def from_dict(d: dict) -> Model:
         d = dict(d)
         if "rho_ratio_bounds" in d:
             d["rho_ratio_bounds"] = tuple(d["rho_ratio_bounds"])

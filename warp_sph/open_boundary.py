@@ -2,9 +2,8 @@
 scene starts with, and the device struct the kernels read (kernels/open_boundary.py).  See docs/open-boundaries.md."""
 from __future__ import annotations
 
-import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Callable, Optional, Union
 
 import numpy as np
 import warp as wp
@@ -44,15 +43,15 @@ class OpenBoundary:
     layers: int
     pressure: float = 0.0
     speed: float = 0.0
-    level: Optional[float] = None  # outlet: height of the hydrostatic level along the up direction (-gravity)
+    level: float | None = None  # outlet: height of the hydrostatic level along the up direction (-gravity)
     phase: int = 0  # inlet core phase
-    frame_phase: Optional[int] = None  # inlet sites outside core_lo/core_hi (default: phase)
+    frame_phase: int | None = None  # inlet sites outside core_lo/core_hi (default: phase)
     air_phase: int = 1
     air_fraction: float = 0.0  # inlet: share of core sites that are air (seeded, reproducible)
-    core_lo: Optional[list] = None
-    core_hi: Optional[list] = None
+    core_lo: list | None = None
+    core_hi: list | None = None
     seed: int = 0
-    speed_fn: Optional[Callable] = field(default=None, repr=False, compare=False)
+    speed_fn: Callable | None = field(default=None, repr=False, compare=False)
 
     def length(self, dx):
         return self.layers * dx
@@ -137,7 +136,6 @@ def device_struct(obs, model, dx, dim, gravity, device):
     from warp_sph.kernels.enums import BoundaryKind
     from warp_sph.kernels.open_boundary import OpenBoundaries
 
-    nb = max(1, len(obs))
     consts = np.array(model.phase_constants(), np.float64)  # (rho0, c0, gamma, mu) per phase
     up = -np.asarray(gravity, np.float64)
     gnorm = float(np.linalg.norm(up))

@@ -38,7 +38,7 @@ class Performance:
     legacy_passes: bool = False
 
     @classmethod
-    def reference(cls) -> "Performance":
+    def reference(cls) -> Performance:
         """The unoptimised reference path the benchmarks compare against."""
         return cls(reorder_every=0, cuda_graph=False, surface_scatter=False, grid_cell_factor=1.0, block_dim=256,
                    neighbour_list=False)
@@ -69,7 +69,7 @@ class Performance:
             if not isinstance(getattr(self, k), bool):
                 raise ConfigError(f"Performance.{k} must be True or False, got {getattr(self, k)!r}")
 
-    def resolved(self, device, check_every: int) -> "Performance":
+    def resolved(self, device, check_every: int) -> Performance:
         """The settings with the device defaults filled in."""
         r = self.reorder_every if self.reorder_every is not None else (check_every if device.is_cuda else 0)
         g = bool(device.is_cuda) if self.cuda_graph is None else (self.cuda_graph and device.is_cuda)

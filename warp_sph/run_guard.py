@@ -17,7 +17,6 @@ from warp_sph.kernels.integrate import ERR_DENSITY, ERR_NAMES
 from .errors import SimulationBlowUp
 from .state import ERR_RHO_RESET
 
-
 MAX_LIST_SLOTS = 4096  # Performance.max_neighbours' own upper bound
 
 
@@ -53,13 +52,13 @@ class RunGuard:
         if self._arrays is None:
             self._arrays = [wp.clone(a) for a in arrays]
         else:
-            for dst, src in zip(self._arrays, arrays):
+            for dst, src in zip(self._arrays, arrays, strict=True):
                 wp.copy(dst, src)
         self.time, self.step = time, step
         self._n, self._next_id, self._host = self.solver.state.n, self.solver.next_id, dict(host)
 
     def restore(self):
-        for dst, src in zip(self._live(), self._arrays):
+        for dst, src in zip(self._live(), self._arrays, strict=True):
             wp.copy(dst, src)
         self.solver.state.n, self.solver.next_id = self._n, self._next_id
         sc = self.solver.scratch

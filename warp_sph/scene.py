@@ -13,8 +13,8 @@ import math
 import numbers
 import os
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Optional
 
 import numpy as np
 
@@ -23,8 +23,14 @@ from warp_sph.kernels.enums import Kind
 from .errors import ConfigError
 from .lattice import lattice_box
 from .model import Model
-from .open_boundary import (OpenBoundary, inlet_buffer_particles, inlet_site_phases, inlet_speeds, parse_direction,
-                            tait_density)
+from .open_boundary import (
+    OpenBoundary,
+    inlet_buffer_particles,
+    inlet_site_phases,
+    inlet_speeds,
+    parse_direction,
+    tait_density,
+)
 
 _FACES = ("-x", "+x", "-y", "+y", "-z", "+z")
 
@@ -54,7 +60,7 @@ class ParticleSet:
     # open boundaries (docs/open-boundaries.md): their descriptions, and per particle the boundary of a buffer particle
     open_boundaries: list = field(default_factory=list)
     obid: np.ndarray = None
-    capacity: Optional[int] = None  # particle slots on the device (open boundaries change the count)
+    capacity: int | None = None  # particle slots on the device (open boundaries change the count)
     id: np.ndarray = None  # particle ids (None: 0..n-1); a restart keeps those of the run
 
     @property
@@ -148,8 +154,8 @@ def _check_initial_density(ratio, p, phase, consts, model):
 class Scene:
     """Builder of a particle configuration. All lengths in metres, velocities in m/s, pressures in Pa."""
 
-    def __init__(self, dim: int, dx: float, gravity=(0.0, 0.0, 0.0), model: Optional[Model] = None, name="custom",
-                 max_particles: Optional[int] = None):
+    def __init__(self, dim: int, dx: float, gravity=(0.0, 0.0, 0.0), model: Model | None = None, name="custom",
+                 max_particles: int | None = None):
         if isinstance(dim, (bool, np.bool_)) or not isinstance(dim, numbers.Integral) or dim not in (2, 3):
             raise ConfigError(f"Scene.dim must be the integer 2 or 3, got {dim!r}")
         if isinstance(dx, (bool, np.bool_)) or not isinstance(dx, numbers.Real) or not math.isfinite(dx) or dx <= 0:
@@ -183,18 +189,18 @@ class Scene:
         self._wall_specs = []
         self.periodic = [False, False, False]
         self.domain = None
-        self.metrics: Optional[Callable] = None  # f(snapshot dict) -> dict of scene metrics
+        self.metrics: Callable | None = None  # f(snapshot dict) -> dict of scene metrics
         # True where metrics(snap) reads no particle by position in the arrays (sums, means, extremes, fits, ids):
         # Simulation.run then hands it the solver-order snapshot when nothing else needs the id order
         self.metrics_any_order: bool = False
         self.info: dict = {}  # scene parameters/reference values recorded in summary.json
         # what warp_sph.scenes.load built it from (scene, resolution, parameters, model overrides); None for a scene
         # built by hand.  Recorded in the snapshots: a restart or resume refuses a changed parameter
-        self.load_arguments: Optional[dict] = None
+        self.load_arguments: dict | None = None
         self._open = []  # OpenBoundary
-        self.capacity: Optional[int] = None  # device particle slots (None: 1.5 n + 1024 with open boundaries)
+        self.capacity: int | None = None  # device particle slots (None: 1.5 n + 1024 with open boundaries)
         # the most particles the scene may build (None: what the available host memory holds, see _check_count)
-        self.max_particles: Optional[int] = max_particles
+        self.max_particles: int | None = max_particles
 
     # ------------------------------------------------------------------ fluid
     def add_fluid_box(self, lo, hi, velocity=None, pressure=None, phase=0):

@@ -251,7 +251,7 @@ class Simulation:
 
     def dt_limits(self) -> dict:
         """The time-step limits of the last step [s], by name (kernels/integrate.py compute_dt; reads the device)."""
-        return dict(zip(self._LIMIT_NAMES, self._dt_limits().tolist()))
+        return dict(zip(self._LIMIT_NAMES, self._dt_limits().tolist(), strict=True))
 
     @property
     def n_fluid(self):

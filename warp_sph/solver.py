@@ -25,10 +25,9 @@ from warp_sph.kernels.passes import (
 )
 
 from .errors import CapacityError, ConfigError
-from .model import INTEGRATORS
+from .neighbours import NeighbourGrid, NeighbourList, default_max_neighbours
 from .open_boundary import device_struct
 from .resolve import resolve
-from .neighbours import NeighbourGrid, NeighbourList, default_max_neighbours
 from .state import ParticleState, Scratch
 
 # low-storage explicit RK tables: per intermediate stage (w_acc, c_next), then the final weight
@@ -457,7 +456,7 @@ class Solver:
             self._gather_all(n_alive)
             st.n = n_alive
         names = ("spawned", "inlet_to_fluid", "fluid_to_outlet", "outlet_to_fluid", "deleted", "n_fluid")
-        out = {k: int(c) for k, c in zip(names, counts)}
+        out = {k: int(c) for k, c in zip(names, counts, strict=True)}
         out.update(mass_in=float(masses[0]), mass_out=float(masses[1]), mass_back=float(masses[2]),
                    mass_deleted=float(masses[3]), n=self.n)
         return out

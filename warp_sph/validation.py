@@ -14,7 +14,7 @@ import numpy as np
 
 import warp_sph as ws
 from warp_sph import analysis
-from warp_sph.reference import ghia_centrelines, ghia_v_at_odds, DAM_BREAK_KO, DAM_BREAK_MM_225, DAM_BREAK_MM_1125
+from warp_sph.reference import DAM_BREAK_KO, DAM_BREAK_MM_225, DAM_BREAK_MM_1125, ghia_centrelines, ghia_v_at_odds
 
 CASES = ("hydrostatic", "taylor_green", "dam_break", "rotating_patch", "poiseuille", "rayleigh_taylor", "couette",
          "standing_wave", "lid_driven_cavity", "elliptic_drop")
@@ -77,9 +77,10 @@ def hydrostatic(device="cpu", quick=False, model=None, resolution=None, t_nondim
     ts = np.array([m["time"] / tu for m in hist])
     last = ts >= ts[-1] - 10.0  # (ts[-1] = T unless the run blew up)
     dx = sim.pset.dx
-    pb = float(np.mean([m["bottom_pressure_ratio"] for m, l in zip(hist, last) if l]))
-    ek_after = float(max([m["kinetic_energy_ratio"] for m, t in zip(hist, ts) if t >= min(10.0, 0.5 * T)] or [np.nan]))
-    r2 = float(min(m["pressure_fit_r2"] for m, l in zip(hist, last) if l))
+    pb = float(np.mean([m["bottom_pressure_ratio"] for m, l in zip(hist, last, strict=True) if l]))
+    ek_after = float(max([m["kinetic_energy_ratio"] for m, t in zip(hist, ts, strict=True)
+                          if t >= min(10.0, 0.5 * T)] or [np.nan]))
+    r2 = float(min(m["pressure_fit_r2"] for m, l in zip(hist, last, strict=True) if l))
     drift = float(abs(hist[-1]["free_surface_height"] - hist[0]["free_surface_height"]) / dx)
     pen = int(max(m["wall_penetrations"] for m in hist))
     chk = Check()

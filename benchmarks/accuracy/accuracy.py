@@ -35,8 +35,10 @@ import warp_sph as ws
 from warp_sph import validation as V
 from warp_sph.io.hdf5 import atomic_write_json
 from warp_sph.model import CFL_ACOUSTIC_MAX
+
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # chart.py beside it, also when imported by path
 from chart import loglog_chart, pareto_front  # noqa: E402
+
 from warp_sph.render.figure import require_matplotlib
 
 COMMAND = "warp-sph bench accuracy"  # names the command in the error without matplotlib (the charts need it)
@@ -171,7 +173,7 @@ def run(device="cpu", mode="quick", out_dir="benchmarks/results", cases=None, va
 
 def _store_case(out, case, ladder, length, pts, out_dir, mode, device_name):
     err = [p["error"] if p["error"] is not None and p["error"] > 0 else float("nan") for p in pts]
-    front = pareto_front([(p["wall_seconds"], e) for p, e in zip(pts, err)])
+    front = pareto_front([(p["wall_seconds"], e) for p, e in zip(pts, err, strict=True)])
     for i, p in enumerate(pts):
         p["pareto"] = i in front
     c = {"error": ERROR_NAMES[case], "ladder": ladder, "length": length, "points": pts,
@@ -203,8 +205,9 @@ def write_extra_charts(case, data, variants, out_dir, mode, device_name):
 
 def _error_chart(points, errs, variants, label, base, title, note):
     nan = float("nan")
+    pairs = list(zip(points, errs, strict=True))
     series = [{"label": v, "points": [(p["wall_seconds"], nan if e is None else e, p["resolution"])
-                                      for p, e in zip(points, errs) if p["variant"] == v]} for v in variants]
+                                      for p, e in pairs if p["variant"] == v]} for v in variants]
     loglog_chart(series, title, "wall time of the run [s]", label, base + ".png", base + ".svg", note=note,
                  command=COMMAND)
     return [os.path.basename(base + ".png"), os.path.basename(base + ".svg")]
@@ -229,7 +232,7 @@ def write_self_convergence(case, data, variants, out_dir, mode, device_name):
     errs, ref = self_convergence_errors(data["points"], key)
     if ref is None:
         return []
-    for p, e in zip(data["points"], errs):
+    for p, e in zip(data["points"], errs, strict=True):
         p["self_convergence_error"] = e
     data["self_convergence"] = {"error": label, "reference": list(ref)}
     return _error_chart(data["points"], errs, variants, label, os.path.join(out_dir, f"accuracy_{mode}_{case}_self"),
@@ -274,8 +277,9 @@ def add_arguments(ap):
 def main_args(a):
     device = a.device
     if device is None:
-        from warp_sph.device import init_warp
         import warp as wp
+
+        from warp_sph.device import init_warp
 
         init_warp()
         device = "cuda" if wp.is_cuda_available() else "cpu"

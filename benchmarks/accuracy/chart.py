@@ -74,7 +74,7 @@ def loglog_chart(series, title, xlabel, ylabel, png_path=None, svg_path=None, wi
         fy = [fin[s][k][1] for s, k in front]
         ax.plot(fx, fy, ls=(0, (6, 5)), lw=2, color=FRONT, marker="o", ms=14, mfc="none", mec=FRONT, mew=1.5,
                 label="Pareto front", gid="pareto", zorder=1)
-    for s, (ser, pts) in enumerate(zip(series, fin)):
+    for s, (ser, pts) in enumerate(zip(series, fin, strict=True)):
         col = PALETTE[s % len(PALETTE)]
         xs, ys = [p[0] for p in pts], [p[1] for p in pts]
         marked = len(pts) <= MARKED_POINTS

@@ -10,8 +10,6 @@ nonlinear: a0 = 0.15 L sin mode (Grenier set-up) to t sqrt(g/L) = 5; heavy fluid
 (one square of side dx per particle, matplotlib: the `charts` extra), written as rt_t1.png, rt_t3.png, rt_t5.png
 (+ rt_nonlinear.json with the interface extent per output)."""
 import argparse
-import json
-import math
 import os
 import sys
 

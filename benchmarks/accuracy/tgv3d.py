@@ -141,11 +141,12 @@ def chart(results, ref, base, device_name):
         card = r.get("device_name", device_name).replace("NVIDIA ", "")
         return f"{r['resolution']}^3 LES {r['les']}" + (f" ({card})" if mixed else "")
 
-    series = [{"label": label(r), "points": [(t, e, "") for t, e in zip(r["t"], r["eps"])]} for r in results]
+    series = [{"label": label(r), "points": [(t, e, "") for t, e in zip(r["t"], r["eps"], strict=True)]}
+              for r in results]
     if ref is not None:
         step = max(1, len(ref["t"]) // 200)
-        series.append({"label": "spectral DNS 512^3", "points": [(t, e, "") for t, e in
-                                                                 zip(ref["t"][::step], ref["eps"][::step])]})
+        points = [(t, e, "") for t, e in zip(ref["t"][::step], ref["eps"][::step], strict=True)]
+        series.append({"label": "spectral DNS 512^3", "points": points})
     series.append({"label": "reference peak", "points": [(T_EPS_MAX_REF, EPS_MAX_REF, "8.97, 0.01286")]})
     title_cards = ", ".join(c.replace("NVIDIA ", "") for c in cards) if mixed else device_name
     line_chart(series, f"Taylor-Green 3D, Re 1600: -dE/dt ({title_cards})", "t V0/L", "-dE_k/dt",
@@ -173,8 +174,8 @@ def main(argv=None):
     ap.add_argument("--reference", default=None, help="spectral_Re1600_512.gdiag (t, E_k, -dE/dt, enstrophy)")
     ap.add_argument("--out", default="benchmarks/results")
     a = ap.parse_args(argv)
-    from warp_sph.render.figure import require_matplotlib
     from warp_sph.device import resolve_device
+    from warp_sph.render.figure import require_matplotlib
 
     require_matplotlib(COMMAND)  # the chart at the end: refused now rather than after the runs
     ref = read_reference(a.reference) if a.reference else None

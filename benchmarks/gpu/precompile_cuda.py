@@ -49,9 +49,8 @@ def davinci_jobs():
     specialise on the physics switches, not on the resolution, so the H_J/dx = 20 run finds them too)."""
     import tempfile
 
-    from warp_sph import cli
-
     import warp_sph as ws
+    from warp_sph import cli
 
     class CudaDefaults(ws.Simulation):  # the CPU run takes the CUDA defaults' kernels (the Verlet list, the reorder)
         def __init__(self, *args, **kw):

@@ -10,6 +10,7 @@ import argparse
 
 import h5py
 import numpy as np
+
 from warp_sph import Kind
 
 AXES = {"x": 0, "y": 1, "z": 2}

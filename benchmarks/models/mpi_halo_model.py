@@ -26,19 +26,25 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
 import time
 
 import numpy as np
-from warp_sph import Kind
 
 import warp_sph as ws
+from warp_sph import Kind
 from warp_sph.errors import ConfigError
-from warp_sph.parallel.decomposition import (balanced_slabs, chained_neighbour_passes, decomposition_axis,
-                                             halo_width, histogram_edges, local_histogram, step_displacement_bound)
 from warp_sph.kernels.enums import WALL_KINDS
+from warp_sph.parallel.decomposition import (
+    balanced_slabs,
+    chained_neighbour_passes,
+    decomposition_axis,
+    halo_width,
+    histogram_edges,
+    local_histogram,
+    step_displacement_bound,
+)
 from warp_sph.solver import RK_TABLES, pass_config
 
 KAPPA = 0.25  # a wall particle's cost relative to a fluid particle's (walls pass + as neighbours), assumed

@@ -22,10 +22,10 @@ import time
 import warp as wp
 
 import warp_sph as ws
+from warp_sph.device import resolve_device
 from warp_sph.post.diagnostics import particle_diagnostics
 from warp_sph.render.iso import snapshot_surfaces
 from warp_sph.render.usd import UsdRunWriter
-from warp_sph.device import resolve_device
 
 
 def _sync(dev):

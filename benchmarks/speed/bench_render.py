@@ -26,8 +26,8 @@ import warp as wp
 
 
 def build_scene(side, period, particles, device, seed=0):
-    from warp_sph.render import colormaps
     from warp_sph.post.sampling import ParticleField
+    from warp_sph.render import colormaps
     from warp_sph.render.iso import iso_surfaces
     from warp_sph.render.raycast import GLASS, OPAQUE, MeshPart, Spheres
 
@@ -58,8 +58,8 @@ def build_scene(side, period, particles, device, seed=0):
 
 def run(side=110, period=12.0, particles=1_000_000, width=1920, height=1080, samples=1, shadows=False, repeat=3,
         device="cpu"):
-    from warp_sph.render.raycast import Lighting, Renderer, fit_camera
     from warp_sph.device import device_description, init_warp, resolve_device
+    from warp_sph.render.raycast import Lighting, Renderer, fit_camera
 
     init_warp()
     dev = resolve_device(device)

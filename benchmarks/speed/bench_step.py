@@ -27,16 +27,15 @@ import argparse
 import copy
 import gc
 import json
-import math
 import platform
 import sys
 import time
 
 import numpy as np
-from warp_sph import Kind
 import warp as wp
 
 import warp_sph as ws
+from warp_sph import Kind
 from warp_sph.device import resolve_device
 
 # forward-only kernels, as the package's own (a module option; wp.config is left alone)

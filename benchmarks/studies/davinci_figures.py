@@ -16,6 +16,7 @@ import os
 import sys
 
 import numpy as np
+
 from warp_sph import Kind
 
 AXES = {"x": 0, "y": 1, "z": 2}

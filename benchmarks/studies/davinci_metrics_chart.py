@@ -66,7 +66,7 @@ def draw(series, out_path, title=None):
     nrow = (len(keys) + ncol - 1) // ncol
     fig = new_figure(round(120 * 6.0 * ncol), round(120 * 2.6 * nrow), COMMAND, 120)
     axes = fig.subplots(nrow, ncol, squeeze=False, sharex=True)
-    for ax, key in zip(axes.ravel(), keys):
+    for ax, key in zip(axes.ravel(), keys, strict=False):  # the grid may hold more axes
         t, v = series[key]
         ax.plot(t, v, "-o", ms=2.5, lw=1.2, color="tab:blue")
         ax.set_ylabel(labels[key])

@@ -19,6 +19,7 @@ from warp_sph import Kind
 from warp_sph.model import model_settings
 from warp_sph.solver import make_params
 
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--device", default="cpu")

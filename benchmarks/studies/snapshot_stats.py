@@ -9,8 +9,8 @@ import os
 import sys
 
 import numpy as np
-from warp_sph import Kind
 
+from warp_sph import Kind
 from warp_sph.io.hdf5 import read_snapshot
 
 
@@ -34,7 +34,7 @@ def stats(snap, top=3):
         nb = neighbour_counts(xa, x[order], R)
         out[name] = [{"id": int(snap["id"][fl][i]), "x": np.round(x[i], 3).tolist(), "speed": round(float(speed[i]), 3),
                       "rho_ratio": round(float(ratio[i]), 4), "phase": int(ph[i]), "neighbours": n}
-                     for i, n in zip(order, nb)]
+                     for i, n in zip(order, nb, strict=True)]
     return out
 
 

@@ -10,14 +10,19 @@ the fastest particle sits (wall, corner, interface band of +-3 dx, lid = top of 
 docs/multiphase.md#two-layer-tank (settling levers).
   python benchmarks/studies/two_layer_settle.py two_layer_hydrostatic_2d --res 20 --t-end 2 --every 0.25 \
       [--set KEY=VALUE] [--scene-set KEY=VALUE] [--ramp T] [--tau S --damp-until T] [--air-c0 C] [--json F]"""
-import argparse, json, math, sys, time
+import argparse
+import importlib
+import json
+import math
+import time
+
 import numpy as np
 import warp as wp
+
 import warp_sph as ws
 from warp_sph import Kind
-from warp_sph.simulation import Simulation
 from warp_sph.model import coerce_model_value
-import importlib
+from warp_sph.simulation import Simulation
 
 ap = argparse.ArgumentParser()
 ap.add_argument("scene", default="two_layer_hydrostatic_2d")

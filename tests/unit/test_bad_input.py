@@ -1,7 +1,6 @@
 """Bad input, round two: each is one line naming the parameter (exit 2), never a traceback or a run that cannot
 end: an end time or step size past the step limit, a resumed run's --t-end before its time, a lambda_splash above
 1, a negative column, coincident particles placed one by one; SIGTERM during post says what is left."""
-import json
 import os
 import subprocess
 import sys

@@ -8,8 +8,8 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-
 from conftest import load_benchmark
+
 from warp_sph.cli import main
 
 _chart = load_benchmark("accuracy/chart.py")

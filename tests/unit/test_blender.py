@@ -8,9 +8,9 @@ import os
 import subprocess
 
 import numpy as np
-from warp_sph import Kind
 import pytest
 
+from warp_sph import Kind
 from warp_sph.cli import main
 from warp_sph.io.hdf5 import read_snapshot
 

@@ -6,9 +6,9 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from conftest import load_benchmark
 
 import warp_sph as ws
-from conftest import load_benchmark
 
 _chart = load_benchmark("accuracy/chart.py")
 PALETTE, line_chart, loglog_chart, series_id = _chart.PALETTE, _chart.line_chart, _chart.loglog_chart, _chart.series_id

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import Kind
-from warp_sph import cli
+from warp_sph import Kind, cli
 from warp_sph.io import read_snapshot
 from warp_sph.snapshot import FIELD, FIELDS
 

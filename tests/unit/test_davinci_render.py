@@ -6,8 +6,8 @@ import os
 
 import numpy as np
 import pytest
-from warp_sph import Kind
 
+from warp_sph import Kind
 from warp_sph.cli import main
 from warp_sph.io.hdf5 import read_snapshot
 

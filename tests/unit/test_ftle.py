@@ -15,9 +15,10 @@ import math
 import os
 
 import numpy as np
-from warp_sph import Kind
 import pytest
 import warp as wp
+
+from warp_sph import Kind
 
 wp.init()
 

@@ -71,8 +71,9 @@ def test_core_imports_without_the_optional_packages():
 def test_kernels_of_the_package_are_forward_only():
     """The kernels a run builds (the package's modules and the per-configuration ones of module="unique") carry
     enable_backward=False as their module's option, as the global setting gave them before."""
-    import warp_sph as ws
     from warp._src.context import user_modules
+
+    import warp_sph as ws
 
     sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=6), device="cpu")
     sim.advance(1)

@@ -9,9 +9,10 @@ kernel on a square/cubic lattice, not of the code).
 import math
 
 import numpy as np
-from warp_sph import Kind
 import pytest
 import warp as wp
+
+from warp_sph import Kind
 
 wp.init()
 

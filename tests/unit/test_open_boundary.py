@@ -1,7 +1,6 @@
 """Open boundaries (issue 5, docs/open-boundaries.md): inlet/outlet buffers, the changing particle count, mass
 bookkeeping and the channel test (uniform flow through a box with an inlet and an outlet only: the exact solution is
 u = U, p = 0)."""
-import math
 
 import numpy as np
 import pytest
@@ -28,7 +27,7 @@ def _check_bookkeeping(snaps, rho_U_H):
     s0, tot0, _ = snaps[0]
     f0 = s0["kind"] == Kind.FLUID
     M0, n0 = float(s0["mass"][f0].astype(np.float64).sum()), int(f0.sum())
-    for snap, tot, m in snaps[1:]:
+    for snap, tot, _m in snaps[1:]:
         ids = snap["id"]
         assert len(np.unique(ids)) == len(ids), "duplicated particle ids"
         f = snap["kind"] == Kind.FLUID

@@ -4,10 +4,7 @@ Tolerances: the renormalised gradient (docs/model.md#operators) is exact for a l
 support is full (float32 round-off ~1e-5 relative), so interior particles must meet Q within 2% (the acceptance bound).
 A wrong norm convention (e.g. ||D|| = sqrt(2 D:D) in Q) changes Q by a factor 2 and fails."""
 import math
-import os
-import xml.etree.ElementTree as ET
 
-import h5py
 import numpy as np
 import pytest
 import warp as wp

@@ -3,10 +3,10 @@ divergence-free potential-flow displacement, so the interface follows eta(x) = L
 displacement's decay over half a row, a0 (1 - exp(-k dx/2)), instead of a staircase of whole rows (error up to dx/2);
 the displacement is divergence-free (areas kept; pairs shortened at most by its strain k a0).  The staircase set-up must fail the interface check."""
 import numpy as np
-from warp_sph import Kind
 import pytest
 
 import warp_sph as ws
+from warp_sph import Kind
 
 
 def _interface_error_and_spacing(conform, res=20, a0=0.02):

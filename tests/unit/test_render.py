@@ -19,8 +19,7 @@ import warp as wp
 wp.init()
 
 from warp_sph.render import colormaps  # noqa: E402
-from warp_sph.render.raycast import (SPHERES, Camera, Lighting, MeshPart, Renderer, Spheres,  # noqa: E402
-                                     fit_camera)
+from warp_sph.render.raycast import SPHERES, Camera, Lighting, MeshPart, Renderer, Spheres, fit_camera  # noqa: E402
 
 DEV = "cpu"
 BG = (0.2, 0.3, 0.4)

@@ -77,7 +77,7 @@ def test_cli_run_in_three_pieces_equals_the_uninterrupted_run(tmp_path, capsys, 
     assert [p["status"] for p in sb["pieces"]] == ["wall_limit"] * (pieces - 1) + ["ok"]
     assert sum(p["steps"] for p in sb["pieces"]) == sa["steps"]
     assert sb["pieces"][0]["t_start"] == 0.0 and sb["pieces"][-1]["t"] == sa["simulated_time"]
-    for p, q in zip(sb["pieces"], sb["pieces"][1:]):
+    for p, q in itertools.pairwise(sb["pieces"]):
         assert q["t_start"] == p["t"] and q["steps_start"] == p["steps_start"] + p["steps"]
     assert sb["wall_seconds"] == pytest.approx(sum(p["wall_seconds"] for p in sb["pieces"]))
 

@@ -131,7 +131,7 @@ def test_resume_with_only_empty_snapshots_is_refused(tmp_path, capsys):
     rc, out, err = run_cli(capsys, "run", "dam_break_2d", "--device", "cpu", "--out", str(d), "--resume")
     assert rc == 2 and _one_line(err), err
     assert "snapshot_00000.h5 (empty file)" in err and "snapshot_00002.h5 (empty file)" in err
-    assert (d / "summary.json").read_bytes() == summary and _snapshots(d) == ["snapshot_0000%d.h5" % k
+    assert (d / "summary.json").read_bytes() == summary and _snapshots(d) == [f"snapshot_0000{k}.h5"
                                                                               for k in range(3)]
 
 

@@ -8,7 +8,7 @@ import warp as wp
 
 import warp_sph as ws
 from warp_sph import validation as V
-from warp_sph.kernels.terms import sigma_model_rate, smagorinsky_viscosity, strain_rate_norm
+from warp_sph.kernels.terms import sigma_model_rate, strain_rate_norm
 
 # forward-only kernels, as the package's own (a module option; wp.config is left alone)
 wp.set_module_options({"enable_backward": False})
@@ -44,7 +44,7 @@ def test_sigma_model_vanishes_where_nicoud_says():
         "axisymmetric strain": [[1, 0, 0], [0, -0.5, 0], [0, 0, -0.5]],
     }
     sigma, norm_D = _eval(list(mats.values()))
-    for (name, G), s, d in zip(mats.items(), sigma, norm_D):
+    for name, s, d in zip(mats, sigma, norm_D, strict=True):
         assert abs(s) < 1e-6, f"{name}: D_sigma = {s}"
         if name not in ("2D solid rotation", "3D solid rotation"):
             assert d > 0.5, f"{name}: Smagorinsky's ||D|| = {d} does not vanish (the contrast this model is for)"

@@ -13,10 +13,10 @@ import xml.etree.ElementTree as ET
 
 import h5py
 import numpy as np
-from warp_sph import Kind
 import pytest
 from pxr import Sdf, Usd, UsdGeom, UsdValidation
 
+from warp_sph import Kind
 from warp_sph.cli import main
 from warp_sph.io.hdf5 import read_snapshot
 

@@ -18,7 +18,7 @@ from warp_sph.kernels.enums import Kind
 
 from ..errors import ConfigError, OutputError  # noqa: F401  (OutputError: raised by output_error)
 from ..snapshot import ATTR_NAMES, FIELDS, FORMAT_VERSION, check_fields, schema_text
-from .atomic import atomic_output, atomic_path as _atomic_path, output_error, write_atomic  # noqa: F401
+from .atomic import atomic_output, output_error, write_atomic  # noqa: F401
 
 if __doc__:  # None under python -OO
     __doc__ += schema_text()

@@ -13,11 +13,19 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
-from ..errors import CapacityError, SimulationBlowUp
 from warp_sph.kernels.enums import Kind
+
+from ..errors import CapacityError, SimulationBlowUp
 from . import comm as mpi
-from .decomposition import (AXES, balanced_slabs, decomposition_axis, halo_width, histogram_edges,
-                            local_histogram, step_displacement_bound)
+from .decomposition import (
+    AXES,
+    balanced_slabs,
+    decomposition_axis,
+    halo_width,
+    histogram_edges,
+    local_histogram,
+    step_displacement_bound,
+)
 
 # a particle's record on the host: the fields that travel with it between ranks
 RECORD = {"x": wp.vec3, "v": wp.vec3, "rhop": float, "mass": float, "kind": wp.int32, "phase": wp.int32,
