@@ -1,4 +1,4 @@
-"""The integer codes the kernels and the host share, defined once (issue 35): particle kinds (ParticleState.kind,
+"""The integer codes the kernels and the host share, defined once: particle kinds (ParticleState.kind,
 the snapshot's `kind`), free-surface classes (scratch fs, the snapshot's `free_surface`) and open-boundary kinds.
 
 Python code compares with the IntEnum members (`snap["kind"] == Kind.FLUID`; an IntEnum equals its int, so numpy

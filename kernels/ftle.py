@@ -1,4 +1,4 @@
-"""Finite-time Lyapunov exponent of the particles' flow map (issue 33; Sun, Colagrossi, Marrone, Zhang 2016, CMAME
+"""Finite-time Lyapunov exponent of the particles' flow map (Sun, Colagrossi, Marrone, Zhang 2016, CMAME
 "Detection of Lagrangian Coherent Structures in the SPH framework").
 
 Particle i sits at r_i at t0 and at X_i at t0 + T.  Over the neighbours j of i at t0 (positions r, volumes V at t0):

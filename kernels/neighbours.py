@@ -1,4 +1,4 @@
-"""The neighbour loop, written once (issue 32), and the Verlet neighbour list it can run over.
+"""The neighbour loop, written once, and the Verlet neighbour list it can run over.
 
 A neighbour pass is a *pair function* plus an *accumulator struct*:
 
@@ -16,7 +16,7 @@ function is a closure variable; nvcc inlines both), one specialisation per (pass
 
 Two sources of candidates, chosen at compile time:
 
-    hash grid     (use_list=False) the wp.HashGrid query of radius R, over the periodic images (today's path,
+    hash grid     (use_list=False) the wp.HashGrid query of radius R, over the periodic images (the default path,
                   ~300 B/particle; in 3D the 27 cells of width R hold ~6.4 candidates per neighbour)
     Verlet list   (use_list=True) the j within R + s (skin s) of i when the list was built, stored in chunks of 32
                   particles: idx[i / 32, k, i % 32], so that the 32 threads of a warp reading their k-th neighbour read

@@ -15,7 +15,7 @@ is not compiled into its kernels.  Passes, in order (right: the seed's equation 
 Each neighbour pass is a context struct (the arrays it reads), an accumulator struct (the particle's own values and
 its sums) and a pair function (one neighbour j); ``loop_of`` fuses the pair function into the one neighbour loop of
 kernels/neighbours.py, over the hash grid or (cfg.neighbour_list) the Verlet list.  The pair functions do the
-operations of the pre-issue-32 loop bodies (kernels/passes_legacy.py) in the same order: the sums are bitwise equal.
+operations of the earlier hash-grid loop bodies (kernels/passes_legacy.py) in the same order: the sums are bitwise equal.
 """
 from dataclasses import dataclass
 from functools import cache
@@ -113,7 +113,7 @@ class PassConfig:
     pst_local_spacing: bool = False  # W(dr) of the tensile correction from the particle's own volume
     multiphase: bool = False  # phase-restricted sums, per-phase EOS, interface force (docs/model.md#sums)
     interface_pressure_weighted: bool = False  # cross-phase pairs: density-weighted p (else the switch, as the seed)
-    interface_pressure_impedance: bool = False  # cross-phase pairs: impedance-weighted p* and C1 weight (issue 34)
+    interface_pressure_impedance: bool = False  # cross-phase pairs: impedance-weighted p* and C1 weight (docs/multiphase-step.md)
     switch_further_phases: bool = True  # the tensile switch also in phases >= 1 (else they take the plain sum)
     interface_repulsion_weighted: bool = False  # eq. (6) with density-weighted |p| (else the seed's |p_i| + |p_j|)
     store_renormalisation: bool = False  # write L_i out (diagnostics and tests; 36 B per particle)
@@ -718,7 +718,7 @@ def build_passes(cfg: PassConfig):
             if wp.static(IMPEDANCE):
                 z_i = prm.ph_rho0[a.ci] * prm.ph_c0[a.ci]
                 z_j = prm.ph_rho0[cj] * prm.ph_c0[cj]
-                if not same:  # issue 34: i sees the acoustic interface velocity u*, not u_j
+                if not same:  # i sees the acoustic interface velocity u*, not u_j
                     a.drho += impedance_velocity_weight(z_i, z_j) * continuity_advection(
                         rho_i, uc - ui, duj - dui, gW, V_j)
                 else:
@@ -764,7 +764,7 @@ def build_passes(cfg: PassConfig):
             if wp.static(MULTI and (WEIGHTED_INTERFACE or IMPEDANCE)):
                 cross = not same
             if cross:
-                if wp.static(IMPEDANCE):  # issue 34: 2 p*, adjoint to the C1 weights
+                if wp.static(IMPEDANCE):  # 2 p*, adjoint to the C1 weights
                     F_ij = impedance_pressure_sum(z_i, z_j, a.p_own, c.p[j])
                     if a.use_switch != 0:
                         # the switch as within the phase: p_j + |p_i| = (p_j + p_i) + (|p_i| - p_i), the same
@@ -781,7 +781,7 @@ def build_passes(cfg: PassConfig):
                         pj = c.p_wall_other[j]  # the wall pressure extrapolated from this phase
                 light_wall = bool(False)
                 if wp.static(IMPEDANCE):
-                    # issue 34: a further phase's wall pairs take the switch itself, p_w + |p_i|, the same constant
+                    # a further phase's wall pairs take the switch itself, p_w + |p_i|, the same constant
                     # offset as its other pairs; max(p_i, 0) + max(p_w, 0) left an air particle at p < 0 (the
                     # two-layer tank's air sits at p ~ 0) without wall repulsion while its air neighbours pushed it
                     # by |p_i| into the wall (through the side wall within 0.09 s).  Phase 0 keeps wall_pressure_sum
@@ -880,7 +880,7 @@ def build_passes(cfg: PassConfig):
         use_switch = int(wp.static(int(SWITCH)))
         if wp.static(PLAIN_FURTHER):
             if ci != 0:
-                use_switch = 0  # issue 34: air at p ~ 0 under p_j + |p_i| gets ~|p|/(rho_a h) of one-sided kicks
+                use_switch = 0  # air at p ~ 0 under p_j + |p_i| gets ~|p|/(rho_a h) of one-sided kicks
         p_own = pi  # p_i as it enters F^p_ij
         if wp.static(SURF_MODE != 0):
             in_band = bool(False)

@@ -1,4 +1,4 @@
-"""The pre-issue-32 passes (one hash-grid loop copied into every pass), kept unchanged for A/B benchmarks:
+"""The passes before the one-loop kernels (one hash-grid loop copied into every pass), kept unchanged for A/B benchmarks:
 Performance(legacy_passes=True).  The solver uses kernels/passes.py.
 
 Fused neighbour-loop passes of one RK stage (docs/model.md#stage), specialised per physics configuration.

@@ -1,4 +1,4 @@
-"""Post-processing kernels: per-particle vortex diagnostics and SPH sampling onto a grid (issue 6).
+"""Post-processing kernels: per-particle vortex diagnostics and SPH sampling onto a grid.
 
     diagnostics   renormalised velocity gradient G_i, vorticity omega_i, Q_i (seed eq. 7), ||D_i||
                   (docs/model.md#operators)

@@ -1,4 +1,4 @@
-"""Physical reordering of the particle arrays by hash-grid cell (issue 3): after it, the particles of one cell, and
+"""Physical reordering of the particle arrays by hash-grid cell (docs/performance.md): after it, the particles of one cell, and
 of neighbouring cells along x, sit next to each other in memory, so the neighbour loops read contiguous lines.
 wp.HashGrid sorts only an index list; these kernels apply that order to the arrays themselves."""
 import warp as wp

@@ -1,4 +1,4 @@
-"""Output for people (issue 6), above the core: iso-surfaces for drawing (marching cubes on the grid samples of
+"""Output for people, above the core: iso-surfaces for drawing (marching cubes on the grid samples of
 warp_sph.post.sampling), the USD stage writer (a sink the CLI attaches to a run), images, slices and charts, and the
 ``warp-sph post`` / ``render`` drivers.  The core never imports this package (tests/unit/test_architecture.py).
 

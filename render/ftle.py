@@ -1,4 +1,4 @@
-"""FTLE iso-surfaces for ``warp-sph post RUN_DIR --ftle T --ftle-iso S`` (issue 33): the drawing half of the FTLE.
+"""FTLE iso-surfaces for ``warp-sph post RUN_DIR --ftle T --ftle-iso S``: the drawing half of the FTLE.
 
 The FTLE itself (the flow map between snapshots, the datasets ftle / ftle_backward) is computed by
 warp_sph/post/ftle_run.py; with iso set (3D runs) this adds usd/ftle_K.usdc, the mesh of the FTLE = iso surface

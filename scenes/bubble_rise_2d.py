@@ -1,4 +1,4 @@
-"""Air bubble rising in a closed water column (docs/validation.md#reported, issue 4 acceptance 3), no surface
+"""Air bubble rising in a closed water column (docs/validation.md#reported), no surface
 tension.
 
 Set-up (ours; the 6R x 10R tank of the bubble tests of Grenier et al. 2009 / Hammani et al. 2020, without their surface

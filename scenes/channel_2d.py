@@ -1,4 +1,4 @@
-"""Uniform flow through a 2D channel with an inlet and an outlet only (issue 5 channel test): free-slip plates
+"""Uniform flow through a 2D channel with an inlet and an outlet only (the open-boundary channel test, docs/open-boundaries.md): free-slip plates
 y = 0 and H, inlet buffer upstream of x = 0 at speed U, outlet buffer beyond x = L at p = 0, no gravity, no
 periodic axis.  The exact solution is u = (U, 0), p = 0 everywhere; it starts there.  resolution = H / dx."""
 import numpy as np

@@ -1,4 +1,4 @@
-"""3D two-phase dam break (issue 4 acceptance 5, GPU timing): the dam_break_3d water column with air filling the rest
+"""3D two-phase dam break (a GPU timing case): the dam_break_3d water column with air filling the rest
 of the closed tank.  Air 1.2 kg/m^3, gamma 1.4, c0 = 4.3 c0_w (docs/model.md#sound-speed), mu_a = 1.8e-5;
 resolution = column height / dx.  Air and water are both on the dx lattice (the air is ~(tank - column)/tank of the
 particles)."""

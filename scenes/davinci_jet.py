@@ -52,7 +52,7 @@ def build(resolution=None, model_overrides=None, phases=1, H_J=0.4, U=1.5, depth
     H_P = math.floor(depth_ratio * H_J / dx + 1e-6) * dx  # the pool fills whole lattice layers; the outlets hold it
     Lx, Ly = pool_length * H_J, pool_width * H_J
     # acoustic Courant 1.5 (docs/decisions/011-acoustic-courant-1.5-for-the-jet.md; the seed's dt implies 1.3-1.5):
-    # the jet-impact proxy (benchmarks/studies/q5_jet_proxy.py), the 2D dam break and the hydrostatic tank to
+    # the jet-impact proxy (benchmarks/studies/nu_delta_jet_proxy.py), the 2D dam break and the hydrostatic tank to
     # t sqrt(g/H) = 100 gave the same results at 1.5 as at 1.0
     kw = dict(c0=c0, U_max=U_max, C_delta=6.0, C_S=0.18, mu=1.0e-3, cfl_acoustic=1.5)
     if phases == 2:

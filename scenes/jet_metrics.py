@@ -1,4 +1,4 @@
-"""Time-series measures of a plunging jet (issue 33, the seed's diagnostics of the Da Vinci jet), numpy on one snapshot.
+"""Time-series measures of a plunging jet (the paper's diagnostics of the Da Vinci jet), numpy on one snapshot.
 
     jet_water            fluid water that entered through an inlet: kind 0, phase 0, obid an inlet's index (the
                          solver keeps a particle's obid when it turns from inlet to fluid; a jet particle that later

@@ -1,4 +1,4 @@
-"""2D water slug plunging into a pool: the davinci_jet impact (4 m/s, the seed's model) at 2D cost (issue 5).
+"""2D water slug plunging into a pool: the davinci_jet impact (4 m/s, the seed's model) at 2D cost.
 
 A slug of width W and height 2W falls at speed U (default 4 m/s, the jet's impact speed in the seed) into a pool of
 depth H_P = 2.7 H_J (H_J = W = 0.4 m as in davinci_jet) in a free-slip tank 10 W long; c0 = 50 m/s, C_delta = 6,
@@ -6,7 +6,7 @@ C_S = 0.18, RK4 at C_ac = 1.5 - the davinci_jet model.  resolution = W / dx.  Me
 density range of the fluid, the highest non-splash particle away from the impact (far_level; the run-up on the
 side walls included).
 
-phases = 2 (issue 34): the davinci_jet's two-phase set-up in 2D: an air frame frame W thick all round the slug (the
+phases = 2 (docs/multiphase-step.md): the davinci_jet's two-phase set-up in 2D: an air frame frame W thick all round the slug (the
 seed's Fig. 6 frame around the jet section) moving with it, and a fraction air_fraction of the slug's lattice sites
 air (seeded); air 1.2 kg/m^3, gamma 1.4, c0 = 4.3 c0_w (Phase default), eps_chi = epsilon; the slug starts one frame
 and two lattice gaps above the pool.  Extra metrics: air_particles, air_below_surface (air under the far level)."""

@@ -1,4 +1,4 @@
-"""Two-layer hydrostatic tank (docs/multiphase.md#two-layer-tank, issue 4): water of depth H under an air layer,
+"""Two-layer hydrostatic tank (docs/multiphase.md#two-layer-tank): water of depth H under an air layer,
 closed tank at rest.
 Checks spurious interface currents, pressure continuity across the interface and interface flatness."""
 import math

@@ -384,7 +384,7 @@ def _run_in(args, out_dir, wall_limit) -> int:
     from warp_sph.parallel import world_size_from_env
 
     root = True
-    if world_size_from_env() > 1:  # launched by mpiexec/mpirun/srun: slab decomposition over the ranks (issue 9)
+    if world_size_from_env() > 1:  # launched by mpiexec/mpirun/srun: slab decomposition over the ranks (warp_sph/parallel)
         from warp_sph.parallel.driver import DistributedSimulation
 
         if args.resume or wall_limit is not None:

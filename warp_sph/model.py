@@ -184,7 +184,7 @@ class Model:
     dt_unsafe: bool = False
     # blow-up detection
     rho_ratio_bounds: tuple = (0.8, 1.25)
-    # multiphase (docs/model.md#multiphase, #sums, docs/multiphase.md; issue 4): further phases (ids 1, 2, ...), and
+    # multiphase (docs/model.md#multiphase, #sums, docs/multiphase.md): further phases (ids 1, 2, ...), and
     # the interface repulsion eps_chi of seed eq. (6), implemented repulsive (docs/model.md#multiphase).  With no
     # further phase no multiphase code is compiled.
     phases: tuple = ()
@@ -197,7 +197,7 @@ class Model:
     # (4 dx by t sqrt(g/H) = 1.4); switch + weighted and switch with eps = 0 blow up within 0.03 s
     interface_pressure: str = "switch"
     interface_repulsion: str = "seed"
-    # "impedance" (issue 34, docs/multiphase-step.md): a cross-phase pair takes F^p = 2 p* = 2 (z_j p_i + z_i p_j) /
+    # "impedance" (docs/multiphase-step.md): a cross-phase pair takes F^p = 2 p* = 2 (z_j p_i + z_i p_j) /
     # (z_i + z_j) and C1 weighted by 2 z_j / (z_i + z_j) (z = rho0 c0 of the phase): the acoustic interface state
     # without its dissipation (Rezavand, Zhang & Hu 2020; SPHinXsys NoRiemannSolver), energy-consistent.
     # two_phase_dt: the acoustic time-step limit with several phases, "pair" = c_chi sqrt(rho_chi/rho_chi') (the

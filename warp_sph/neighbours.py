@@ -53,7 +53,7 @@ def default_max_neighbours(dim, radius_over_dx, safety=1.3):
 
 
 class NeighbourList:
-    """Verlet neighbour list (issue 32): the j within R + s of every particle, rebuilt on the device when some particle
+    """Verlet neighbour list: the j within R + s of every particle, rebuilt on the device when some particle
     has moved more than s/2 since the last build (kernels/neighbours.py).  No host synchronisation: build() launches
     the displacement check, the conditional build and the flag reset; invalidate() forces the next build (after any
     host-side change of the particle arrays: reorder, open-boundary compaction, restore, load).  Overflow (a particle

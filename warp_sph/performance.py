@@ -1,4 +1,4 @@
-"""Performance settings (issue 3).  None of them changes the model: results differ only by summation order."""
+"""Performance settings (docs/performance.md).  None of them changes the model: results differ only by summation order."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -17,13 +17,13 @@ class Performance:
     particles) instead of every particle searching its neighbours for a surface one; interior particles skip the
     free-surface scan.
 
-    Neighbour search (issue 32).  neighbour_list: every neighbour pass of the four RK stages runs over a Verlet list
+    Neighbour search.  neighbour_list: every neighbour pass of the four RK stages runs over a Verlet list
     (the j within R + s, s = verlet_skin R), rebuilt on the device when a particle has moved more than s/2 since the
     last build (None = on for CUDA, off on the CPU); max_neighbours list slots per particle (None: from the kernel
     support, ~1.3 x 4/3 pi ((R + s)/dx)^3; 200 in 3D at h = 1.5 dx: 800 B/particle), overflow raises CapacityError at
     the next host check.  False: the hash-grid query in every pass (the lean path, ~300 B/particle).
     verlet_skip_grid: build the hash grid only when the list is rebuilt (wp.capture_if, a conditional node in the
-    CUDA graph; experimental).  legacy_passes: the pre-issue-32 kernels (kernels/passes_legacy.py, hash grid; for A/B
+    CUDA graph; experimental).  legacy_passes: the hash-grid kernels before the one-loop kernels (kernels/passes_legacy.py, hash grid; for A/B
     benchmarks of the one-loop refactor)."""
 
     reorder_every: int | None = None

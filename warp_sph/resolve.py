@@ -46,9 +46,9 @@ def acoustic_speed(m) -> float:
 def two_phase_step(m) -> str:
     """The acoustic limit of a multiphase run (Model.two_phase_dt): "pair" = the light-heavy pair rule above,
     "acoustic" = c0 of the fastest phase (the single-phase scheme's Courant number).  "auto": "acoustic" under the
-    impedance-weighted cross-phase coupling (interface_pressure "impedance", issue 34: the pair mode is gone, see
+    impedance-weighted cross-phase coupling (interface_pressure "impedance", docs/multiphase-step.md: the pair mode is gone, see
     docs/multiphase-step.md), "pair" under the seed's sum "switch" (where the c0_max step blows up), and "acoustic"
-    under "weighted" (as before issue 34)."""
+    under "weighted" (as before the impedance coupling)."""
     if m.two_phase_dt != "auto":
         return m.two_phase_dt
     return "pair" if m.interface_pressure == "switch" else "acoustic"

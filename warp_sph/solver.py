@@ -160,7 +160,7 @@ class Solver:
                               "the hash-grid path runs instead of the Verlet list")
         self.legacy = bool(legacy_passes)
         if self.legacy and self.model.sgs_model != "smagorinsky":
-            raise ConfigError("Performance(legacy_passes=True) runs the pre-issue-32 kernels, which know only "
+            raise ConfigError("Performance(legacy_passes=True) runs the earlier hash-grid kernels, which know only "
                               f"Model.sgs_model='smagorinsky' (got {self.model.sgs_model!r})")
         self.cfg = dataclasses.replace(pass_config(pset), surface_scatter=bool(surface_scatter),
                                        store_renormalisation=bool(store_renormalisation), neighbour_list=use_list)
@@ -401,7 +401,7 @@ class Solver:
             device=self.device,
         )
 
-    # ------------------------------------------------------------------ memory order (issue 3)
+    # ------------------------------------------------------------------ memory order (docs/performance.md)
     def reorder(self):
         """Permute every per-particle array into the hash grid's cell order (the physics does not change: sums
         only change order).  Between steps only: it uses the RK scratch arrays, dead there, as buffers."""

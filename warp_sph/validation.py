@@ -362,7 +362,7 @@ def rayleigh_taylor_linear_scene(resolution=100, model=None, a0=0.005, conform=T
 
 def rayleigh_taylor_linear(device="cpu", resolution=100, a0=0.005, t_end=0.9, model=None, conform=True,
                            walls="periodic", pressure_datum="interface"):
-    """Linear RT growth (docs/validation.md#rayleigh-taylor, issue 4): single mode cos(kx), seeded with the eigenmode
+    """Linear RT growth (docs/validation.md#rayleigh-taylor): single mode cos(kx), seeded with the eigenmode
     velocity; the growth rate fitted to ln|vertical-momentum mode| against the equal-nu viscous theory.
     conform: the lattice displaced by the eigenmode (no staircase interface); walls: "periodic" sides are the
     unbounded problem the theory solves ("free-slip" side walls its mirror image; no-slip walls brake the mode where

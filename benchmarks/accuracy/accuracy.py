@@ -1,4 +1,4 @@
-"""Speed against accuracy (issue 8): validation cases over a ladder of resolutions and model variants, the error
+"""Speed against accuracy: validation cases over a ladder of resolutions and model variants, the error
 against the reference and the wall time measured in the same run; JSON + log-log charts (PNG and SVG) with the
 Pareto front marked.
 

@@ -1,4 +1,4 @@
-"""Rayleigh-Taylor (docs/multiphase.md#rayleigh-taylor, issue 4 acceptance 2): the linear growth-rate test and the
+"""Rayleigh-Taylor (docs/multiphase.md#rayleigh-taylor): the linear growth-rate test and the
 nonlinear run with interface pictures.
 
     python benchmarks/accuracy/rayleigh_taylor.py --device cuda --resolution 100 linear          # sigma vs viscous theory

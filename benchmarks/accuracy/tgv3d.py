@@ -1,4 +1,4 @@
-"""3D Taylor-Green vortex, Re = 1600 (issue 8): kinetic energy and dissipation against the spectral DNS.
+"""3D Taylor-Green vortex, Re = 1600: kinetic energy and dissipation against the spectral DNS.
 
     python benchmarks/accuracy/tgv3d.py --device cuda --resolution 64 --resolution 128 --les both --t-end 20
     python benchmarks/accuracy/tgv3d.py --device cpu --resolution 8 --t-end 0.03 --output-every 0.01   # smoke test
@@ -32,7 +32,7 @@ T_EPS_MAX_REF = 8.97
 EK0_REF = 0.125
 EPS0_REF = 0.75 / 1600.0  # nu <|omega|^2> at t = 0, from the initial field
 # "on": the delta-LES-SPH defaults; "off": classical delta-SPH without mu^T; "sigma": the defaults with Nicoud's sigma
-# model for mu^T (Model.sgs_model, issue 37)
+# model for mu^T (Model.sgs_model)
 LES = {"on": {}, "off": {"density_diffusion": "classical", "delta": 0.1, "C_S": 0.0}, "sigma": {"sgs_model": "sigma"}}
 
 

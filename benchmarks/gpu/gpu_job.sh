@@ -3,11 +3,11 @@
 #   bash benchmarks/gpu/gpu_job.sh bench [sizes] [steps]   step benchmark, reference and optimised paths, + CUDA unit tests
 #   bash benchmarks/gpu/gpu_job.sh validate [cases...]     full validation cases (benchmarks/accuracy/validate_all.py)
 #   bash benchmarks/gpu/gpu_job.sh pytest                  the whole test suite with --runslow on cuda
-#   bash benchmarks/gpu/gpu_job.sh tgv [n1] [n2] [t_end]   3D Taylor-Green Re 1600, LES on and off (issue 8)
-#   bash benchmarks/gpu/gpu_job.sh accuracy [args]         benchmarks/accuracy/accuracy.py full ladders on cuda (issue 8; --case C adds to ${ACCDIR:-/tmp/acc})
-#   bash benchmarks/gpu/gpu_job.sh post [res]              post-processing vs 20 solver steps (issue 6)
-#   bash benchmarks/gpu/gpu_job.sh render                  1080p frame, >= 1M triangles + 1M particles (issue 7)
-#   bash benchmarks/gpu/gpu_job.sh davinci [res] [phases] [steps]   davinci_jet step time and projection (issue 5)
+#   bash benchmarks/gpu/gpu_job.sh tgv [n1] [n2] [t_end]   3D Taylor-Green Re 1600, LES on and off
+#   bash benchmarks/gpu/gpu_job.sh accuracy [args]         benchmarks/accuracy/accuracy.py full ladders on cuda (--case C adds to ${ACCDIR:-/tmp/acc})
+#   bash benchmarks/gpu/gpu_job.sh post [res]              post-processing vs 20 solver steps
+#   bash benchmarks/gpu/gpu_job.sh render                  1080p frame, >= 1M triangles + 1M particles
+#   bash benchmarks/gpu/gpu_job.sh davinci [res] [phases] [steps]   davinci_jet step time and projection
 #   bash benchmarks/gpu/gpu_job.sh dvrun res phases t_end [KEY=VALUE...]   davinci_jet run in ${DVDIR:-/tmp}/dv_res_phases,
 #        continued from its last snapshot when that folder exists (the machine stays warm between calls); the
 #        summary, the log and the renders of the last snapshot come back under $OUT; DVTIMEOUT=S interrupts the
@@ -50,11 +50,11 @@ case "$what" in
     python3 -m warp_sph.cli render $d --source hdf5 --view all --frames last --device ${DEV:-cuda} --out "$out/render" \
       2>&1 | grep -v "^Module" | tail -8 ;;
   tgv)
-    # issue 8 acceptance 3; partial results are saved every 10 outputs, so a cut-short call keeps its history
+    # the 3D Taylor-Green vortex on the GPU; partial results are saved every 10 outputs, so a cut-short call keeps its history
     python3 benchmarks/accuracy/tgv3d.py --device cuda --resolution ${1:-64} --resolution ${2:-128} --les both \
       --t-end ${3:-12} --out "$out" 2>&1 | grep -v "^Module" | tail -12 ;;
   accuracy)
-    # issue 8 acceptance 1: the full ladders on the GPU, in ${ACCDIR:-/tmp/acc} so that calls of some cases each
+    # the full speed-accuracy ladders on the GPU, in ${ACCDIR:-/tmp/acc} so that calls of some cases each
     # (--case ...) on a warm machine add to one results file; charts and JSON copied to $out/accuracy
     acc=${ACCDIR:-/tmp/acc}; mkdir -p "$acc"
     python3 benchmarks/accuracy/accuracy.py --device cuda --warm-jobs ${WARM_JOBS:-10} --out "$acc" "$@" 2>&1 | grep -v "^Module" | tail -40

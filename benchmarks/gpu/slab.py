@@ -1,4 +1,4 @@
-"""Cut a thin slab of fluid particles out of a snapshot, small enough to come back from the GPU machine (issue 33:
+"""Cut a thin slab of fluid particles out of a snapshot, small enough to come back from the GPU machine (
 the seed's mid-plane slices drawn on any machine from the run's own Q, vorticity and velocity).
 
     python benchmarks/gpu/slab.py SNAP.h5 OUT.h5 [--axis y] [--at MID] [--half-width W]

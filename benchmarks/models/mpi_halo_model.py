@@ -1,4 +1,4 @@
-"""Halo volume vs subdomain size of the MPI slab decomposition (issue 9), and a projection of the parallel efficiency
+"""Halo volume vs subdomain size of the MPI slab decomposition, and a projection of the parallel efficiency
 on 2-8 GPUs of one node.
 
     python benchmarks/models/mpi_halo_model.py [--scene dam_break_3d --resolutions 20 40 80] [--ranks 2 4 8]

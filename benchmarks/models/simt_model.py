@@ -1,4 +1,4 @@
-"""Model of the heavy passes' SIMT efficiency on a GPU, measured from the real particle order (issue 3 roofline).
+"""Model of the heavy passes' SIMT efficiency on a GPU, measured from the real particle order (the roofline of docs/performance.md).
 
     python benchmarks/models/simt_model.py [--resolution 48] [--warp 32] [--cell-factor 1.0]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 4 acceptance 4, GPU half: the single-phase step of two commits' trees, timed alternately on one warm card.
+# The single-phase step of two commits' trees, timed alternately on one warm card.
 #   bash benchmarks/speed/ab_step.sh DIR_WITH_TARBALLS [sizes] [steps] [rounds]
 # Each tarball (git archive of a commit, e.g. .gpu/7/416330c.tgz) is unpacked under /tmp/ab/<name>, installed
 # (editable, re-pointed before each run) and timed with its own benchmarks/speed/bench_step.py --paths optimised.

@@ -1,4 +1,4 @@
-"""Time the post-processing of one output frame against solver steps on `dam_break_3d` (issue 6, acceptance 7).
+"""Time the post-processing of one output frame against solver steps on `dam_break_3d`.
 
     python benchmarks/speed/bench_post.py --device cuda --resolution 196 [--steps 20] [--q 200] [--json out.json]
     python benchmarks/speed/bench_post.py --device cpu --resolution 8 --steps 2          # small CPU check

@@ -1,4 +1,4 @@
-"""Time one frame of the offline renderer (issue 7, acceptance 3: a 1080p frame of a >= 1M-triangle iso-surface plus
+"""Time one frame of the offline renderer (the GPU target: a 1080p frame of a >= 1M-triangle iso-surface plus
 >= 1M particles in < 2 s on the GPU).
 
     python benchmarks/speed/bench_render.py --device cuda                       # defaults: ~1.3M triangles, 1M particles

@@ -4,13 +4,13 @@
         [--json out.json]
 
 Paths (--paths, comma separated; default hashgrid_old,verlet):
-    hashgrid_old   the pre-issue-32 kernels: one hash-grid query copied into every pass (Performance(legacy_passes=True))
+    hashgrid_old   the earlier kernels: one hash-grid query copied into every pass (Performance(legacy_passes=True))
     hashgrid       the one-loop kernels over the hash grid (Performance(neighbour_list=False): the lean path)
     verlet         the one-loop kernels over the Verlet list, skin 0.1 R (Performance(neighbour_list=True), the CUDA
                    default); verlet_skin05 / verlet_skin20: skin 0.05 R / 0.2 R; verlet_always: rebuilt every stage
                    (skin 0); verlet_skipgrid: the hash grid only built when the list is (wp.capture_if, experimental);
                    verlet_bd256 / verlet_bd64: 256 / 64 threads per block
-    reference, optimised, optimised_half_cells, optimised_bd256, optimised_bd64: the issue-3 paths (optimised =
+    reference, optimised, optimised_half_cells, optimised_bd256, optimised_bd64: the performance paths (optimised =
                    Performance(), i.e. the default of the device)
 
 Prints, per size: fluid/total particles, ms per step, particle-steps/s (fluid particles x steps / s), neighbour

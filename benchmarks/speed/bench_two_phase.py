@@ -1,4 +1,4 @@
-"""Step time of the 3D two-phase dam break (issue 4 acceptance 5): `dam_break_3d_two_phase` at the given resolutions,
+"""Step time of the 3D two-phase dam break: `dam_break_3d_two_phase` at the given resolutions,
 default Performance settings, `--steps` steps after a warm-up.
 
     python benchmarks/speed/bench_two_phase.py --device cuda --resolutions 40,60,80 --steps 50 [--json out.json]

@@ -1,4 +1,4 @@
-"""The seed's Fig. 2 / Fig. 3 slices of the Da Vinci jet (issue 33) from a thin-slab HDF5 file written by
+"""The seed's Fig. 2 / Fig. 3 slices of the Da Vinci jet from a thin-slab HDF5 file written by
 benchmarks/gpu/slab.py: the vorticity normal to the slab (red clockwise, blue anticlockwise) and the speed |u| on the
 mid plane, drawn with matplotlib (the `charts` extra).
 

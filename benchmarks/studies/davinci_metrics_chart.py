@@ -1,4 +1,4 @@
-"""Charts of the Da Vinci jet's time series (issue 33) from a run's summary.json, with matplotlib (the `charts`
+"""Charts of the Da Vinci jet's time series from a run's summary.json, with matplotlib (the `charts`
 extra: pip install "warp-sph[charts]").
 
     python benchmarks/studies/davinci_metrics_chart.py RUN/summary.json OUT.png

@@ -1,4 +1,4 @@
-"""Diagnostic driver for issue 4 acceptance 1 (two-layer tank at rest): runs a scene on the CPU with an optional
+"""Diagnostic driver for the two-layer tank at rest (docs/multiphase.md#two-layer-tank): runs a scene on the CPU with an optional
 settling phase done from the host between batches of steps (not a solver option):
   --ramp T    gravity ramped up over t_damp = T sqrt(H/g) with the Adami 2012 profile g(t) = g 0.5 (sin((-0.5 +
               t/t_damp) pi) + 1), set on the solver's SPHParams every --chunk steps (use with the scene parameter

@@ -1,4 +1,4 @@
-"""Stability suite (issue 8): interface fragmentation / inter-penetration in multiphase (docs/validation.md#stability,
+"""Stability suite: interface fragmentation / inter-penetration in multiphase (docs/validation.md#stability,
 seed: without the repulsion eq. (6) "a non-physical inter-penetration of particles" occurs).
 
 An air bubble (bubble_rise_2d, R_b/dx = 4, density ratio 833) rises to t sqrt(g/R_b) = 1.5 once with the interface

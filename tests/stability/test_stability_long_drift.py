@@ -1,4 +1,4 @@
-"""Stability suite (issue 8): long-time drift of the hydrostatic tank.
+"""Stability suite: long-time drift of the hydrostatic tank.
 
 warp_sph.validation.hydrostatic measures the bottom pressure (mean of the last 10 time units) against rho g H, the
 linearity of p(z), the kinetic energy after the transient, the free-surface drift / dx (mean height of the top layer

@@ -1,4 +1,4 @@
-"""Stability suite (issue 8): pressure noise without density diffusion.
+"""Stability suite: pressure noise without density diffusion.
 
 Weakly-compressible SPH without a diffusive term in the continuity equation carries a spurious high-frequency
 (particle-to-particle) pressure field.  The measure is the rms of p_i - <p>_i over the fully supported fluid

@@ -1,4 +1,4 @@
-"""Stability suite (issues 5 and 8): free-surface water in tension after a plunging impact (scene slug_impact_2d).
+"""Stability suite: free-surface water in tension after a plunging impact (scene slug_impact_2d).
 
 A water slug at 4 m/s (the davinci_jet impact speed) into a pool: the impact's pressure wave and the sheets it throws
 up (in 2D the run-up on the tank's side walls) put free-surface water into tension.  With the pressure force's

@@ -1,4 +1,4 @@
-"""Stability suite (issue 8): tensile instability.
+"""Stability suite: tensile instability.
 
 Each test runs the weak variant (plain p_i + p_j pressure sum, no particle shifting) and the protected one (tensile
 switch of eq. 5 + Sun 2019 PST) on the same scene, and asserts that the weak one forms clumps/voids by a measured

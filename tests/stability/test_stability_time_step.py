@@ -1,4 +1,4 @@
-"""Stability suite (issue 8): time step above the acoustic CFL limit.
+"""Stability suite: time step above the acoustic CFL limit.
 
 A fixed Model.dt = 4 h/c0 for RK4 and 2.5 h/c0 for RK2 (above the largest acoustic Courant numbers, 2.0 and 0.5, the
 Model accepts) must diverge and be caught by the blow-up detector with a clear message (time, step, dt, what went wrong

@@ -1,4 +1,4 @@
-"""The package's import graph (issue 35): one-way dependencies, read from the source with ast (no import runs).
+"""The package's import graph: one-way dependencies, read from the source with ast (no import runs).
 
 Layers, lowest first: warp_sph.kernels (Warp kernels: import nothing of the package above them) <- the core
 (warp_sph: model, scene, solver, simulation, io, post, parallel) <- warp_sph.render (output for people: USD, images)

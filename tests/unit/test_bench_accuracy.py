@@ -1,4 +1,4 @@
-"""`warp-sph bench accuracy --tiny` (issue 8): the JSON, PNG and SVG exist and hold one series per variant and case
+"""`warp-sph bench accuracy --tiny`: the JSON, PNG and SVG exist and hold one series per variant and case
 (read back: the PNG's size and each series' colour, the SVG's series groups and their points), the errors are
 measured against the references and the Pareto front is the non-dominated set."""
 import json

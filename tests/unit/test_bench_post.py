@@ -1,4 +1,4 @@
-"""benchmarks/speed/bench_post.py (issue 6, acceptance 7 is its GPU run at >= 5M particles) works at a tiny size on the CPU:
+"""benchmarks/speed/bench_post.py (its GPU run is at >= 5M particles) works at a tiny size on the CPU:
 every stage is timed, the frame is written and the USD stage holds it."""
 import importlib.util
 import os

@@ -1,4 +1,4 @@
-"""benchmarks/speed/bench_render.py (issue 7, acceptance 3 is its GPU run: a 1080p frame of >= 1M triangles + >= 1M
+"""benchmarks/speed/bench_render.py (its GPU run: a 1080p frame of >= 1M triangles + >= 1M
 particles in < 2 s) works at a tiny size on the CPU: the iso-surface is extracted, the frame is timed and written."""
 import importlib.util
 import os

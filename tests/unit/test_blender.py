@@ -1,4 +1,4 @@
-"""Blender opens the USD stage (issue 6, acceptance 4): an optional `slow` test, run when a venv with bpy==5.0.1
+"""Blender opens the USD stage: an optional `slow` test, run when a venv with bpy==5.0.1
 exists (WARP_SPH_BPY_PYTHON, default /work/venv-bpy/bin/python; bpy pins numpy < 2, hence its own venv).
 
 bpy.ops.wm.usd_import must give an animated point cloud for /World/Water whose point count and `velocity`

@@ -1,4 +1,4 @@
-"""benchmarks/studies/davinci_metrics_chart.py and benchmarks/studies/davinci_figures.py (issue 33) on synthetic inputs whose picture
+"""benchmarks/studies/davinci_metrics_chart.py and benchmarks/studies/davinci_figures.py on synthetic inputs whose picture
 is known: the images are read back and checked for size, panels and where red and blue lie.  Skipped without
 matplotlib (the `charts` extra)."""
 import importlib.util

@@ -1,4 +1,4 @@
-"""Issue 5/7 on the CPU: a two-phase `davinci_jet` run dir (H_J/dx = 5, a small pool, 0.06 s) from the CLI, then
+"""The Da Vinci jet and its renders on the CPU: a two-phase `davinci_jet` run dir (H_J/dx = 5, a small pool, 0.06 s) from the CLI, then
 `warp-sph render` produces the four views (3D iso-surface, slice, air particles, leonardo top view)."""
 import glob
 import json

@@ -1,4 +1,4 @@
-"""MPI domain decomposition (issue 9): `mpiexec -n N warp-sph run SCENE --device cpu` against one process.
+"""MPI domain decomposition: `mpiexec -n N warp-sph run SCENE --device cpu` against one process.
 
 The decomposed run must give the particle fields of the serial run up to float32 round-off, compared by particle id
 after ~100 steps.  Round-off is amplified by the flow: the yardstick is the serial run itself with its particle

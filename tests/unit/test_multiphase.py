@@ -1,4 +1,4 @@
-"""Multiphase building blocks (issue 4): per-phase EOS and initial state, phase bookkeeping, input errors.
+"""Multiphase building blocks: per-phase EOS and initial state, phase bookkeeping, input errors.
 The physics acceptance (two-layer tank, Rayleigh-Taylor, bubble) is not claimed yet."""
 import numpy as np
 import pytest
@@ -55,7 +55,7 @@ def test_phase_out_of_range_is_a_config_error():
 
 
 def test_multiphase_kernels_run_and_keep_phase_ids():
-    # a smoke test of the compiled multiphase passes (the settling itself is issue 4's open acceptance item)
+    # a smoke test of the compiled multiphase passes (the settling itself is the two-layer tank's open acceptance item)
     scene = _two_layer()
     sim = ws.Simulation(scene, device="cpu", quiet=True)
     s0 = sim.snapshot()
@@ -65,7 +65,7 @@ def test_multiphase_kernels_run_and_keep_phase_ids():
     assert np.all(np.isfinite(s1["v"])) and np.all(np.isfinite(s1["p"]))
 
 
-# ---------------------------------------------------------------- bubble rise (issue 4 acceptance 3)
+# ---------------------------------------------------------------- bubble rise
 def test_air_components_counts_separate_regions():
     from warp_sph.scenes.bubble_rise_2d import air_components
 
@@ -106,7 +106,7 @@ def test_bubble_stays_one_region_with_repulsion_and_not_without():
     assert max(m["water_inside_bubble"] for m in weak) >= 5  # the weak variant inter-penetrates
 
 
-# ---------------------------------------------------------------- two-layer tank (issue 4 acceptance 1)
+# ---------------------------------------------------------------- two-layer tank
 def _two_layer_history(res=20, t_nondim=10.0, n_out=5):
     scene = _two_layer(res)
     tu = scene.info["time_unit"]
@@ -133,7 +133,7 @@ def test_two_layer_interface_stays_flat_and_unmixed(two_layer_history):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="issue 4 acceptance 1 not met at H/dx = 20: max |u| ~1e-2 sqrt(gH) (the "
+@pytest.mark.xfail(strict=True, reason="the two-layer tank at rest not met at H/dx = 20: max |u| ~1e-2 sqrt(gH) (the "
                    "single-phase tank has 5e-3 at this resolution) and an O(dx) interface pressure jump of ~3% "
                    "rho_w g H (the air settles at the top water row's pressure, rho_w g dx/2 above the exact value)")
 def test_two_layer_settles_with_continuous_pressure(two_layer_history):
@@ -154,7 +154,7 @@ def test_acoustic_speed_of_the_interface_pair():
     assert acoustic_speed(w) == pytest.approx(4.3 * 40.0)
 
 
-# ---------------------------------------------------------------- issue 34: the two-phase step (docs/multiphase-step.md)
+# ---------------------------------------------------------------- the two-phase step (docs/multiphase-step.md)
 def test_two_phase_step_rules():
     from warp_sph.resolve import acoustic_speed, two_phase_step
     from warp_sph.solver import pass_config, switch_further_phases
@@ -206,7 +206,7 @@ def _impedance_tank(res, t_nondim, n_out, lid=1000.0):
 
 
 def test_impedance_tank_at_the_acoustic_step_keeps_the_hydrostatic_jump():
-    # issue 34 (docs/multiphase-step.md): H/dx = 20 (~530 steps, ~15 s), 1 kPa lid, to t sqrt(g/H) = 1 at the acoustic
+    # docs/multiphase-step.md: H/dx = 20 (~530 steps, ~15 s), 1 kPa lid, to t sqrt(g/H) = 1 at the acoustic
     # step of the air (the pair rule would take 6.7x the steps): the pressure each side of the interface meets
     # (jump < 1% of rho_w g H, the analytic hydrostatic value 0), the bottom pressure is rho_w g H within 3%, and
     # no particle crosses the interface

@@ -1,4 +1,4 @@
-"""Issue 32: the one-loop kernels (kernels/neighbours.py) and the Verlet neighbour list against the pre-issue-32
+"""The one-loop kernels (kernels/neighbours.py) and the Verlet neighbour list against the earlier
 kernels (kernels/passes_legacy.py, one hash-grid query copied into every pass).
 
 Why bitwise: the pair functions do the operations of the old loop bodies in the same order, and the list stores the

@@ -1,4 +1,4 @@
-"""Open boundaries (issue 5, docs/open-boundaries.md): inlet/outlet buffers, the changing particle count, mass
+"""Open boundaries (docs/open-boundaries.md): inlet/outlet buffers, the changing particle count, mass
 bookkeeping and the channel test (uniform flow through a box with an inlet and an outlet only: the exact solution is
 u = U, p = 0)."""
 
@@ -33,7 +33,7 @@ def _check_bookkeeping(snaps, rho_U_H):
         f = snap["kind"] == Kind.FLUID
         M = float(snap["mass"][f].astype(np.float64).sum())
         flux = tot["mass_in_total"] - tot["mass_out_total"] + tot["mass_back_total"]
-        # issue 5 acceptance 1: |M(t) - M(0) - int(m_in - m_out)| < 0.5% M(0) (bookkeeping: round-off only)
+        # mass bookkeeping: |M(t) - M(0) - int(m_in - m_out)| < 0.5% M(0) (bookkeeping: round-off only)
         assert abs(M - M0 - flux) < 1e-5 * M0, (M, M0, flux)
         # count: one mass per particle here, so the fluid count follows the same balance
         m1 = float(snap["mass"][f][0])
@@ -49,7 +49,7 @@ def test_channel_uniform_flow_and_bookkeeping():
     rho_U_H = 1000.0 * 1.0 * 1.0
     _check_bookkeeping(snaps, rho_U_H)
     m = snaps[-1][2]
-    # the exact solution u = U, v = 0, p = 0 away from the ends (issue 5 acceptance 2: within 2%)
+    # the exact solution u = U, v = 0, p = 0 away from the ends (within 2%)
     assert abs(m["mean_u_over_U"] - 1.0) < 0.005, m
     assert m["max_u_error_over_U"] < 0.02, m
     assert m["max_v_over_U"] < 0.02, m
@@ -128,7 +128,7 @@ def test_davinci_jet_two_phase_inlet_layout():
 
 
 def test_davinci_jet_single_phase_runs_at_resolution_10():
-    # issue 5 acceptance 3 (CPU part): the paper's scene at H_J/dx = 10, a short run
+    # the Da Vinci jet (CPU part): the paper's scene at H_J/dx = 10, a short run
     scene = ws.scenes.load("davinci_jet", resolution=10)
     sim = ws.Simulation(scene, device="cpu", quiet=True, check_every=3)
     sim.advance(3)

@@ -1,4 +1,4 @@
-"""Performance settings (issue 3) must not change the physics: the surface scatter, the physical reorder by grid
+"""Performance settings must not change the physics: the surface scatter, the physical reorder by grid
 cell and the CUDA graph give the reference path's particle fields (bitwise where the summation order is the same,
 else within float32 round-off), and output stays in particle-id order."""
 import numpy as np

@@ -1,4 +1,4 @@
-"""Post-processing (issue 6): vortex diagnostics on analytic fields, iso-surfaces of a particle sphere, XDMF sidecar.
+"""Post-processing: vortex diagnostics on analytic fields, iso-surfaces of a particle sphere, XDMF sidecar.
 
 Tolerances: the renormalised gradient (docs/model.md#operators) is exact for a linear velocity field wherever the
 support is full (float32 round-off ~1e-5 relative), so interior particles must meet Q within 2% (the acceptance bound).

@@ -1,4 +1,4 @@
-"""Rayleigh-Taylor linear-test set-up (issue 4 acceptance 2): with conform=True the lattice is moved by the mode's
+"""Rayleigh-Taylor linear-test set-up: with conform=True the lattice is moved by the mode's
 divergence-free potential-flow displacement, so the interface follows eta(x) = L - a0 cos(kx) to within the
 displacement's decay over half a row, a0 (1 - exp(-k dx/2)), instead of a staircase of whole rows (error up to dx/2);
 the displacement is divergence-free (areas kept; pairs shortened at most by its strain k a0).  The staircase set-up must fail the interface check."""

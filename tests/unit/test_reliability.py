@@ -1,4 +1,4 @@
-"""Issue 36 "Nothing lost, nothing mixed": bad input is a ConfigError naming it before anything is allocated or run,
+"""Nothing lost, nothing mixed: bad input is a ConfigError naming it before anything is allocated or run,
 a full disk and SIGTERM end a run with a message, Warp's CUDA-driver warning only shows where CUDA is asked for.
 (The folder rules, the lock and the restart items are in test_resume.py.)"""
 import errno

@@ -1,4 +1,4 @@
-"""Offline renderer (issue 7, acceptance 1): known scenes against analytic answers.
+"""Offline renderer: known scenes against analytic answers.
 
 - a sphere mesh seen by a pinhole camera projects to the conic of its tangent cone; on the image plane z = 1 that
   ellipse has area pi K / sqrt(A cos^2 a) (A = cos^2 a - sin^2 t, K = sin^2 t cos^2 t / A + cos^2 t - cos^2 a; a the

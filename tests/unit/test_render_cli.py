@@ -1,4 +1,4 @@
-"""`warp-sph render RUN_DIR` (issue 7, acceptance 2) on small run directories (CPU, 160x90 pixels):
+"""`warp-sph render RUN_DIR` on small run directories (CPU, 160x90 pixels):
 
 - a 3D run (a tank with a water box carrying a Gaussian vortex, so that Q > 0 in its core), single-phase and with
   the upper layer of the fluid made air (phase 1, synthetic two-phase): all four views are written, from the HDF5

@@ -109,7 +109,7 @@ def test_cli_restart_matches_straight_run(tmp_path, capsys, alarm):
     _assert_same_state(read_snapshot(str(tmp_path / "a" / "snapshot_00002.h5")),
                        read_snapshot(str(tmp_path / "b" / "snapshot_00002.h5")))
     summary = json.loads((tmp_path / "b" / "summary.json").read_text())
-    # a restart in the run's own folder appends to its summary (issue 36 item 11): it covers the whole run
+    # a restart in the run's own folder appends to its summary: it covers the whole run
     assert summary["status"] == "ok"
     assert summary["snapshots"] == ["snapshot_00000.h5", "snapshot_00001.h5", "snapshot_00002.h5"]
     capsys.readouterr()

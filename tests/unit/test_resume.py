@@ -1,4 +1,4 @@
-"""Long runs in pieces (issue 33 part 1) and the rules of an output folder (issue 36): a run stopped at its wall
+"""Long runs in pieces and the rules of an output folder: a run stopped at its wall
 limit and resumed, twice, writes the same snapshots bit for bit as the uninterrupted run; a resumed run keeps its
 scene, resolution, parameters, model and output times; a new run refuses a folder holding another run unless told
 to overwrite it; one process at a time writes to a folder.
@@ -153,7 +153,7 @@ def test_api_resume_refuses_another_model_and_output_times(tmp_path, fake_clock)
 
 # ---------------------------------------------------------------------------------------------- folder rules
 def test_new_run_into_a_folder_holding_another_run(tmp_path, capsys):
-    """Issue 36 item 1: the second run used to overwrite the first's snapshots 0..n and keep the rest, listed in the
+    """The second run used to overwrite the first's snapshots 0..n and keep the rest, listed in the
     XDMF (and drawn by `render --frames last`)."""
     old = str(tmp_path / "old")
     assert run_cli(capsys, "run", *DAM[:4], "20", "--quiet", "--t-end", "0.004", "--output-every", "0.001",
@@ -177,7 +177,7 @@ def test_new_run_into_a_folder_holding_another_run(tmp_path, capsys):
 
 
 def test_second_run_into_a_locked_folder_is_refused(tmp_path, capsys):
-    """Issue 36 item 2: a lock file with the pid of a live process refuses the run (naming folder and pid); one of a
+    """A lock file with the pid of a live process refuses the run (naming folder and pid); one of a
     dead process (a killed run) is taken over; the lock is gone after the run."""
     out_dir = tmp_path / "run"
     out_dir.mkdir()
@@ -218,7 +218,7 @@ def test_restart_of_no_slip_walls_is_bitwise_identical(tmp_path):
 
 
 def test_restart_refuses_scene_parameters_and_appends_the_summary(tmp_path, capsys):
-    """Issue 36 items 4 and 11: --set tank_length on a restart was ignored by the physics but recorded; the summary
+    """--set tank_length on a restart was ignored by the physics but recorded; the summary
     of a restart replaced the run's; a restart at t_end wrote a duplicate snapshot."""
     d = str(tmp_path / "r")
     common = [*DAM, "--output-every", "0.001", "--out", d]

@@ -81,13 +81,13 @@ def test_run_goes_on_when_every_fluid_particle_has_left(device):
 def test_too_coarse_or_inconsistent_geometry_names_scene_and_resolution():
     with pytest.raises(ws.ConfigError, match=r"scene 'dam_break_2d' at resolution 1: .*no particle fits"):
         ws.scenes.load("dam_break_2d", resolution=1)
-    # a tank shorter than the water column: the fluid reaches into the tank's wall layers (issue 36 item 7)
+    # a tank shorter than the water column: the fluid reaches into the tank's wall layers
     with pytest.raises(ws.ConfigError, match=r"scene 'dam_break_2d': fluid box .* overlaps the wall layers .* \+x face"):
         ws.scenes.load("dam_break_2d", resolution=40, tank_length=0.01).build()
 
 
 def test_a_resolution_beyond_host_memory_is_a_config_error():
-    # 1e5 per column in 2D: ~5e9 particles, counted before any is built (issue 36 item 6)
+    # 1e5 per column in 2D: ~5e9 particles, counted before any is built
     with pytest.raises(ws.ConfigError, match=r"scene 'hydrostatic_2d': add_fluid_box .* needs 2e\+10 particles at "
                                              r"dx=1e-05 m: about .* of host memory"):
         ws.scenes.load("hydrostatic_2d", resolution=100000)

@@ -1,7 +1,7 @@
 """Subgrid models of mu^T (Model.sgs_model): Nicoud et al. 2011's sigma model against the exact singular-value
 formula, its zeros (2D flows, pure shear, solid rotation, axisymmetric strain), and a laminar flow the particles
 resolve: the 2D Taylor-Green vortex at Re = 100 on 64^2 particles decays as the analytic solution with the sigma
-model (within 3% at t = 1, issue 37), while Smagorinsky's ||D|| closure makes it decay too fast (measured -5.9%)."""
+model (within 3% at t = 1), while Smagorinsky's ||D|| closure makes it decay too fast (measured -5.9%)."""
 import numpy as np
 import pytest
 import warp as wp

@@ -1,4 +1,4 @@
-"""The snapshot's one field table (warp_sph/snapshot.py) and the kind enums (kernels/enums.py), issue 35 item 2:
+"""The snapshot's one field table (warp_sph/snapshot.py) and the kind enums (kernels/enums.py):
 the HDF5 files hold exactly the table's datasets with its dtypes and shapes, and neither the field list nor a kind
 number is written out again elsewhere in the package."""
 import ast

@@ -1,4 +1,4 @@
-"""The free-surface band of the pressure force (docs/model.md#surface-band; issue 5): a particle in tension a few rows
+"""The free-surface band of the pressure force (docs/model.md#surface-band): a particle in tension a few rows
 below the surface.
 
 With the switch p_j + |p_i| a particle whose pressure is negative and whose kernel support is truncated by the

@@ -1,4 +1,4 @@
-"""USD stage and XDMF sidecar of a short 3D dam break (issue 6, acceptance 3-6), on the CPU.
+"""USD stage and XDMF sidecar of a short 3D dam break, on the CPU.
 
 The run: dam_break_3d at resolution 6 (144 fluid + 2136 wall particles), 4 output frames, written with
 `warp-sph run ... --usd`.  Checks compare the USD data with the HDF5 snapshots of the same run (bit-for-bit

@@ -1,4 +1,4 @@
-"""Domain decomposition over MPI ranks (issue 9): slabs along the longest axis, a ghost layer refreshed after every
+"""Domain decomposition over MPI ranks: slabs along the longest axis, a ghost layer refreshed after every
 RK stage, particle migration after every step, load balancing by particle count, global dt by allreduce.
 
 mpi4py is optional (``pip install "warp-sph[mpi]"``) and imported only on the MPI path (comm.world()).

@@ -1,4 +1,4 @@
-"""Slab decomposition along one axis (issue 9): the slab boundaries sit at particle-count quantiles of the fluid,
+"""Slab decomposition along one axis: the slab boundaries sit at particle-count quantiles of the fluid,
 and the ghost layer (halo) is as wide as the chain of neighbour passes of one stage reaches, plus the motion of one
 step.  Pure numpy: the histogram of particle counts is summed over the ranks by the caller (halo.Halo)."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""DistributedSimulation: the Simulation run loop on one rank of an MPI job (issue 9).
+"""DistributedSimulation: the Simulation run loop on one rank of an MPI job.
 
 Every rank builds the scene, keeps the particles of its slab plus a ghost layer (halo.Halo) and advances them with
 its own Solver; the steps are identical on all ranks (global dt).  Output is gathered: rank 0 writes one combined

@@ -1,4 +1,4 @@
-"""Finite-time Lyapunov exponent (FTLE) between two snapshots of a run (issue 33; the seed's third vortex detector
+"""Finite-time Lyapunov exponent (FTLE) between two snapshots of a run (the paper's third vortex detector
 beside Q and |omega|).  The particles are Lagrangian, so the flow map t0 -> t1 is the particles' own motion and its
 gradient is an SPH gradient of the positions at t1 over the neighbours at t0 (Sun, Colagrossi, Marrone, Zhang 2016,
 CMAME; kernels/ftle.py).

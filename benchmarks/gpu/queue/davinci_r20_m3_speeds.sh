@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The single-phase davinci_jet at H_J/dx = 20 to t = 1.0 s with the shifting's M3 term on (the old default) and off (today's): max |u| against the seed's ~4 m/s and the free-fall 4.0 m/s (8.9 m/s at 1.0 s with M3 on, H100 2026-12-22); figures for docs/davinci.md and docs/decisions/019-m3-off-with-m2.md
+# The single-phase davinci_jet at H_J/dx = 20 to t = 1.0 s with the shifting's M3 term on (the old default) and off (the default): max |u| against the seed's ~4 m/s and the free-fall 4.0 m/s (8.9 m/s at 1.0 s with M3 on, H100 2026-12-22); figures for docs/davinci.md and docs/decisions/019-m3-off-with-m2.md
 # priority: 2
 set -uo pipefail
 export PYTHONUNBUFFERED=1

@@ -3,7 +3,7 @@ their results: docs/decisions/001-nu-delta-cap.md).
 
 Every --every steps prints t, dt, the binding limit (kernels/integrate.py compute_dt), max ||D|| and max nu^delta.
 
-    python benchmarks/studies/q5_jet_proxy.py --device cpu --resolution 5 --t-end 0.45 [--set delta_cap=0.1 ...] [--json f]
+    python benchmarks/studies/nu_delta_jet_proxy.py --device cpu --resolution 5 --t-end 0.45 [--set delta_cap=0.1 ...] [--json f]
 """
 from __future__ import annotations
 

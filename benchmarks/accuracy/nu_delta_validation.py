@@ -1,7 +1,7 @@
 """The validation cases that use the delta-LES term, run for one reading of nu^delta (Model overrides; the readings
 and their results: docs/decisions/001-nu-delta-cap.md).
 
-    python benchmarks/accuracy/q5_validation.py --device cpu [--quick] [--set delta_cap=0.1 ...] [--json f] [CASE ...]
+    python benchmarks/accuracy/nu_delta_validation.py --device cpu [--quick] [--set delta_cap=0.1 ...] [--json f] [CASE ...]
 
 CASE: hydrostatic, dam_break, rotating_patch, poiseuille, taylor_green_les (Taylor-Green with the delta-LES
 defaults; its decay error is reported, the acceptance case runs the classical delta and does not see the reading).
