@@ -1,4 +1,4 @@
-"""Finite-time Lyapunov exponent of the particles' flow map (issue 33; Sun, Colagrossi, Marrone, Zhang 2016, CMAME
+"""Finite-time Lyapunov exponent of the particles' flow map (Sun, Colagrossi, Marrone, Zhang 2016, CMAME
 "Detection of Lagrangian Coherent Structures in the SPH framework").
 
 Particle i sits at r_i at t0 and at X_i at t0 + T.  Over the neighbours j of i at t0 (positions r, volumes V at t0):
@@ -9,7 +9,7 @@ Particle i sits at r_i at t0 and at X_i at t0 + T.  Over the neighbours j of i a
 Conventions as in terms.py: x_ji = r_j - r_i, gW = grad_i W_ij (points from i towards j).  F_raw = Phi M for an affine
 flow map X = Phi r + b, so F = F_raw M^-1 = Phi wherever M is invertible (truncated supports included).
 """
-from functools import lru_cache
+from functools import cache
 
 import warp as wp
 
@@ -18,6 +18,9 @@ from .neighbours import Neighbours, nearest_image_shift, neighbour_loop
 from .params import SPHParams
 from .shifting import completed_min_eigenvalue
 from .terms import renormalisation_matrix_term
+
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
 
 
 # ---------------------------------------------------------------- formulas
@@ -72,7 +75,7 @@ class FtleAcc:
     Fr: wp.mat33  # un-renormalised flow-map gradient
 
 
-@lru_cache(maxsize=None)
+@cache
 def build_ftle(dim: int, periodic: bool):
     """The FTLE kernel for one (dim, periodic) configuration (periodic: image queries at t0, nearest image at t1)."""
 
@@ -90,7 +93,7 @@ def build_ftle(dim: int, periodic: bool):
 
     ftle_loop = neighbour_loop(ftle_pair, FtleCtx, FtleAcc, dim, periodic, False)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def ftle(
         nb: Neighbours,
         x0: wp.array(dtype=wp.vec3),

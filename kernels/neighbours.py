@@ -1,4 +1,4 @@
-"""The neighbour loop, written once (issue 32), and the Verlet neighbour list it can run over.
+"""The neighbour loop, written once, and the Verlet neighbour list it can run over.
 
 A neighbour pass is a *pair function* plus an *accumulator struct*:
 
@@ -16,7 +16,7 @@ function is a closure variable; nvcc inlines both), one specialisation per (pass
 
 Two sources of candidates, chosen at compile time:
 
-    hash grid     (use_list=False) the wp.HashGrid query of radius R, over the periodic images (today's path,
+    hash grid     (use_list=False) the wp.HashGrid query of radius R, over the periodic images (the default path,
                   ~300 B/particle; in 3D the 27 cells of width R hold ~6.4 candidates per neighbour)
     Verlet list   (use_list=True) the j within R + s (skin s) of i when the list was built, stored in chunks of 32
                   particles: idx[i / 32, k, i % 32], so that the 32 threads of a warp reading their k-th neighbour read
@@ -31,6 +31,9 @@ the hash-grid path (the query of radius R + s visits the cells of the radius-R q
 import warp as wp
 
 from .params import SPHParams, is_wall, periodic_image, periodic_image_within
+
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
 
 CHUNK = 32  # particles per chunk of the list layout (one warp)
 
@@ -120,7 +123,7 @@ def build_list_kernel(dim: int, periodic: bool):
     NIMG = 3**dim if periodic else 1
     IMG0 = 9 if dim == 2 else 0
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def build_verlet_list(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),

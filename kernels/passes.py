@@ -15,10 +15,10 @@ is not compiled into its kernels.  Passes, in order (right: the seed's equation 
 Each neighbour pass is a context struct (the arrays it reads), an accumulator struct (the particle's own values and
 its sums) and a pair function (one neighbour j); ``loop_of`` fuses the pair function into the one neighbour loop of
 kernels/neighbours.py, over the hash grid or (cfg.neighbour_list) the Verlet list.  The pair functions do the
-operations of the pre-issue-32 loop bodies (kernels/passes_legacy.py) in the same order: the sums are bitwise equal.
+operations of the earlier hash-grid loop bodies (kernels/passes_legacy.py) in the same order: the sums are bitwise equal.
 """
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import warp as wp
 
@@ -48,17 +48,18 @@ from .terms import (
     continuity_shifting_flux_difference,
     delta_les_diffusion,
     density_weighted_pressure_sum,
-    interface_repulsion,
-    interface_repulsion_weighted,
+    harmonic_mean,
     impedance_pressure_sum,
     impedance_velocity_weight,
-    harmonic_mean,
+    interface_repulsion,
+    interface_repulsion_weighted,
     les_delta_coefficient,
     les_density_viscosity,
+    molteni_density_difference,
+    no_slip_wall_velocity,
     plain_pressure_sum,
     pressure_force,
     renormalisation_matrix_term,
-    molteni_density_difference,
     renormalised_density_difference,
     shifting_momentum_divergence,
     shifting_momentum_flux,
@@ -67,13 +68,15 @@ from .terms import (
     smagorinsky_viscosity,
     strain_rate_norm,
     tensile_switch_pressure,
-    wall_pressure_sum,
     velocity_gradient_term,
-    viscous_smagorinsky,
     viscous_morris,
-    no_slip_wall_velocity,
+    viscous_smagorinsky,
     wall_normal_velocity,
+    wall_pressure_sum,
 )
+
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
 
 DIFFUSION_NONE = 0
 DIFFUSION_CLASSICAL = 1
@@ -110,7 +113,7 @@ class PassConfig:
     pst_local_spacing: bool = False  # W(dr) of the tensile correction from the particle's own volume
     multiphase: bool = False  # phase-restricted sums, per-phase EOS, interface force (docs/model.md#sums)
     interface_pressure_weighted: bool = False  # cross-phase pairs: density-weighted p (else the switch, as the seed)
-    interface_pressure_impedance: bool = False  # cross-phase pairs: impedance-weighted p* and C1 weight (issue 34)
+    interface_pressure_impedance: bool = False  # cross-phase pairs: impedance-weighted p* and C1 weight (docs/multiphase-step.md)
     switch_further_phases: bool = True  # the tensile switch also in phases >= 1 (else they take the plain sum)
     interface_repulsion_weighted: bool = False  # eq. (6) with density-weighted |p| (else the seed's |p_i| + |p_j|)
     store_renormalisation: bool = False  # write L_i out (diagnostics and tests; 36 B per particle)
@@ -119,7 +122,7 @@ class PassConfig:
     neighbour_list: bool = False  # performance only: the loops run over the Verlet list (kernels/neighbours.py)
 
 
-@lru_cache(maxsize=None)
+@cache
 def build_passes(cfg: PassConfig):
     DIM = cfg.dim
     PERIODIC = cfg.periodic
@@ -158,7 +161,7 @@ def build_passes(cfg: PassConfig):
         return neighbour_loop(pair, Ctx, Acc, DIM, PERIODIC, LIST)
 
     # ------------------------------------------------------------------ eos
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def eos(kind: wp.array(dtype=wp.int32), phase: wp.array(dtype=wp.int32), rhop: wp.array(dtype=float),
             p: wp.array(dtype=float), prm: SPHParams):
         i = wp.tid()
@@ -216,7 +219,7 @@ def build_passes(cfg: PassConfig):
 
     walls_loop = loop_of(walls_pair, WallsCtx, WallsAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def walls(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -348,7 +351,7 @@ def build_passes(cfg: PassConfig):
 
     gradients_loop = loop_of(gradients_pair, GradCtx, GradAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def gradients(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -505,7 +508,7 @@ def build_passes(cfg: PassConfig):
 
     free_surface_loop = loop_of(free_surface_pair, ScanCtx, ScanAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def free_surface(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -562,7 +565,7 @@ def build_passes(cfg: PassConfig):
 
     mark_vicinity_loop = loop_of(mark_vicinity_pair, ClassCtx, ClassAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def mark_vicinity(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -598,7 +601,7 @@ def build_passes(cfg: PassConfig):
 
     vicinity_loop = loop_of(vicinity_pair, ClassCtx, ClassAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def shift(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -715,7 +718,7 @@ def build_passes(cfg: PassConfig):
             if wp.static(IMPEDANCE):
                 z_i = prm.ph_rho0[a.ci] * prm.ph_c0[a.ci]
                 z_j = prm.ph_rho0[cj] * prm.ph_c0[cj]
-                if not same:  # issue 34: i sees the acoustic interface velocity u*, not u_j
+                if not same:  # i sees the acoustic interface velocity u*, not u_j
                     a.drho += impedance_velocity_weight(z_i, z_j) * continuity_advection(
                         rho_i, uc - ui, duj - dui, gW, V_j)
                 else:
@@ -761,7 +764,7 @@ def build_passes(cfg: PassConfig):
             if wp.static(MULTI and (WEIGHTED_INTERFACE or IMPEDANCE)):
                 cross = not same
             if cross:
-                if wp.static(IMPEDANCE):  # issue 34: 2 p*, adjoint to the C1 weights
+                if wp.static(IMPEDANCE):  # 2 p*, adjoint to the C1 weights
                     F_ij = impedance_pressure_sum(z_i, z_j, a.p_own, c.p[j])
                     if a.use_switch != 0:
                         # the switch as within the phase: p_j + |p_i| = (p_j + p_i) + (|p_i| - p_i), the same
@@ -778,7 +781,7 @@ def build_passes(cfg: PassConfig):
                         pj = c.p_wall_other[j]  # the wall pressure extrapolated from this phase
                 light_wall = bool(False)
                 if wp.static(IMPEDANCE):
-                    # issue 34: a further phase's wall pairs take the switch itself, p_w + |p_i|, the same constant
+                    # a further phase's wall pairs take the switch itself, p_w + |p_i|, the same constant
                     # offset as its other pairs; max(p_i, 0) + max(p_w, 0) left an air particle at p < 0 (the
                     # two-layer tank's air sits at p ~ 0) without wall repulsion while its air neighbours pushed it
                     # by |p_i| into the wall (through the side wall within 0.09 s).  Phase 0 keeps wall_pressure_sum
@@ -819,7 +822,7 @@ def build_passes(cfg: PassConfig):
 
     rhs_loop = loop_of(rhs_pair, RhsCtx, RhsAcc)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def rhs(
         nb: Neighbours,
         x: wp.array(dtype=wp.vec3),
@@ -877,7 +880,7 @@ def build_passes(cfg: PassConfig):
         use_switch = int(wp.static(int(SWITCH)))
         if wp.static(PLAIN_FURTHER):
             if ci != 0:
-                use_switch = 0  # issue 34: air at p ~ 0 under p_j + |p_i| gets ~|p|/(rho_a h) of one-sided kicks
+                use_switch = 0  # air at p ~ 0 under p_j + |p_i| gets ~|p|/(rho_a h) of one-sided kicks
         p_own = pi  # p_i as it enters F^p_ij
         if wp.static(SURF_MODE != 0):
             in_band = bool(False)

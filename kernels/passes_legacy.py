@@ -1,4 +1,4 @@
-"""The pre-issue-32 passes (one hash-grid loop copied into every pass), kept unchanged for A/B benchmarks:
+"""The passes before the one-loop kernels (one hash-grid loop copied into every pass), kept unchanged for A/B benchmarks:
 Performance(legacy_passes=True).  The solver uses kernels/passes.py.
 
 Fused neighbour-loop passes of one RK stage (docs/model.md#stage), specialised per physics configuration.
@@ -15,7 +15,7 @@ is not compiled into its kernels.  Passes, in order (right: the seed's equation 
     rhs           d rho/dt and du/dt: C1-C3, M1-M3, viscous + Smagorinsky, gravity     (seed eq. 2-5)
 """
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import warp as wp
 
@@ -44,15 +44,16 @@ from .terms import (
     continuity_shifting_flux_difference,
     delta_les_diffusion,
     density_weighted_pressure_sum,
+    harmonic_mean,
     interface_repulsion,
     interface_repulsion_weighted,
-    harmonic_mean,
     les_delta_coefficient,
     les_density_viscosity,
+    molteni_density_difference,
+    no_slip_wall_velocity,
     plain_pressure_sum,
     pressure_force,
     renormalisation_matrix_term,
-    molteni_density_difference,
     renormalised_density_difference,
     shifting_momentum_divergence,
     shifting_momentum_flux,
@@ -60,13 +61,15 @@ from .terms import (
     smagorinsky_viscosity,
     strain_rate_norm,
     tensile_switch_pressure,
-    wall_pressure_sum,
     velocity_gradient_term,
-    viscous_smagorinsky,
     viscous_morris,
-    no_slip_wall_velocity,
+    viscous_smagorinsky,
     wall_normal_velocity,
+    wall_pressure_sum,
 )
+
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
 
 DIFFUSION_NONE = 0
 DIFFUSION_CLASSICAL = 1
@@ -108,7 +111,7 @@ class PassConfig:
     open_boundaries: bool = False  # inlet/outlet buffer particles act as fluid neighbours (docs/open-boundaries.md)
 
 
-@lru_cache(maxsize=None)
+@cache
 def build_passes(cfg: PassConfig):
     DIM = cfg.dim
     NIMG = 3**DIM if cfg.periodic else 1
@@ -142,7 +145,7 @@ def build_passes(cfg: PassConfig):
     OPEN = cfg.open_boundaries
 
     # ------------------------------------------------------------------ eos
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def eos(kind: wp.array(dtype=wp.int32), phase: wp.array(dtype=wp.int32), rhop: wp.array(dtype=float),
             p: wp.array(dtype=float), prm: SPHParams):
         i = wp.tid()
@@ -157,7 +160,7 @@ def build_passes(cfg: PassConfig):
                 p[i] = tait_pressure(rhop[i], prm.rho0, prm.c0, prm.gamma)
 
     # ------------------------------------------------------------------ walls (Adami 2012, docs/model.md#walls)
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def walls(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -235,7 +238,7 @@ def build_passes(cfg: PassConfig):
             v_ext[i] = v[i]
 
     # ------------------------------------------------------------------ pass A: gradients and raw shifting
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def gradients(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -400,7 +403,7 @@ def build_passes(cfg: PassConfig):
                 wall_dir_out[i] = swall
 
     # -------------------------------------------------- pass B: free-surface class (docs/model.md#free-surface)
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def free_surface(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -449,7 +452,7 @@ def build_passes(cfg: PassConfig):
         fs_out[i] = cls
 
     # ------------------------------------------------------------------ pass B2: vicinity, scattered (performance)
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def mark_vicinity(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -482,7 +485,7 @@ def build_passes(cfg: PassConfig):
                                 fs[j] = FS_VICINITY
 
     # ------------------------------------------------------------------ pass C: vicinity + du modification
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def shift(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),
@@ -538,7 +541,7 @@ def build_passes(cfg: PassConfig):
         fs[i] = cls
 
     # ------------------------------------------------------------------ pass D: right-hand sides (eq. 2-5)
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def rhs(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),

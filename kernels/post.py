@@ -1,4 +1,4 @@
-"""Post-processing kernels: per-particle vortex diagnostics and SPH sampling onto a grid (issue 6).
+"""Post-processing kernels: per-particle vortex diagnostics and SPH sampling onto a grid.
 
     diagnostics   renormalised velocity gradient G_i, vorticity omega_i, Q_i (seed eq. 7), ||D_i||
                   (docs/model.md#operators)
@@ -7,7 +7,7 @@
 
 Conventions as in terms.py: x_ji = r_j - r_i, gW = grad_i W_ij, V_j = m_j / rho_j, G[a, b] = d u_a / d x_b.
 """
-from functools import lru_cache
+from functools import cache
 
 import warp as wp
 
@@ -16,6 +16,9 @@ from .neighbours import Neighbours, neighbour_loop
 from .params import FLUID, SPHParams
 from .shifting import completed_min_eigenvalue, guarded_inverse
 from .terms import renormalisation_matrix_term, strain_rate_norm, velocity_gradient_term
+
+# forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
+wp.set_module_options({"enable_backward": False})
 
 
 # ---------------------------------------------------------------- formulas
@@ -52,7 +55,7 @@ def shepard_weight(r: float, h: float, alpha: float, V_j: float):
 
 
 # ---------------------------------------------------------------- per-particle diagnostics
-@lru_cache(maxsize=None)
+@cache
 def build_diagnostics(dim: int, periodic: bool, multiphase: bool):
     """The diagnostics kernel for one (dim, periodic, multiphase) configuration."""
     DET_MIN = 1.0e-3 if dim == 2 else 1.0e-4
@@ -90,7 +93,7 @@ def build_diagnostics(dim: int, periodic: bool, multiphase: bool):
 
     diagnostics_loop = neighbour_loop(diagnostics_pair, DiagCtx, DiagAcc, dim, periodic, False)
 
-    @wp.kernel(module="unique")
+    @wp.kernel(module="unique", module_options={"enable_backward": False})
     def diagnostics(
         grid: wp.uint64,
         x: wp.array(dtype=wp.vec3),

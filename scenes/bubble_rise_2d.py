@@ -1,4 +1,4 @@
-"""Air bubble rising in a closed water column (docs/validation.md#reported, issue 4 acceptance 3), no surface
+"""Air bubble rising in a closed water column (docs/validation.md#reported), no surface
 tension.
 
 Set-up (ours; the 6R x 10R tank of the bubble tests of Grenier et al. 2009 / Hammani et al. 2020, without their surface
@@ -44,7 +44,7 @@ def air_components(xa, link):
 
     d2 = np.sum((xa[:, None, :2] - xa[None, :, :2]) ** 2, axis=-1)
     ii, jj = np.nonzero(np.triu(d2 < link * link, 1))
-    for a, b in zip(ii, jj):
+    for a, b in zip(ii, jj, strict=True):
         ra, rb = find(a), find(b)
         if ra != rb:
             parent[ra] = rb

@@ -384,7 +384,7 @@ def _run_in(args, out_dir, wall_limit) -> int:
     from warp_sph.parallel import world_size_from_env
 
     root = True
-    if world_size_from_env() > 1:  # launched by mpiexec/mpirun/srun: slab decomposition over the ranks (issue 9)
+    if world_size_from_env() > 1:  # launched by mpiexec/mpirun/srun: slab decomposition over the ranks (warp_sph/parallel)
         from warp_sph.parallel.driver import DistributedSimulation
 
         if args.resume or wall_limit is not None:
@@ -510,7 +510,6 @@ def _check_output_count(span, every, dt_est, n_particles, dim, quiet):
 def _check_restart_parameters(path, name, params):
     """--restart with scene parameters: they must be those the snapshot's run was built with (a restart continues
     its particles); a snapshot that does not record them cannot take any."""
-    import json
 
     from warp_sph.errors import ConfigError
     from warp_sph.io.hdf5 import read_snapshot

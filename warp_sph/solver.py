@@ -25,10 +25,9 @@ from warp_sph.kernels.passes import (
 )
 
 from .errors import CapacityError, ConfigError
-from .model import INTEGRATORS
+from .neighbours import NeighbourGrid, NeighbourList, default_max_neighbours
 from .open_boundary import device_struct
 from .resolve import resolve
-from .neighbours import NeighbourGrid, NeighbourList, default_max_neighbours
 from .state import ParticleState, Scratch
 
 # low-storage explicit RK tables: per intermediate stage (w_acc, c_next), then the final weight
@@ -161,7 +160,7 @@ class Solver:
                               "the hash-grid path runs instead of the Verlet list")
         self.legacy = bool(legacy_passes)
         if self.legacy and self.model.sgs_model != "smagorinsky":
-            raise ConfigError("Performance(legacy_passes=True) runs the pre-issue-32 kernels, which know only "
+            raise ConfigError("Performance(legacy_passes=True) runs the earlier hash-grid kernels, which know only "
                               f"Model.sgs_model='smagorinsky' (got {self.model.sgs_model!r})")
         self.cfg = dataclasses.replace(pass_config(pset), surface_scatter=bool(surface_scatter),
                                        store_renormalisation=bool(store_renormalisation), neighbour_list=use_list)
@@ -402,7 +401,7 @@ class Solver:
             device=self.device,
         )
 
-    # ------------------------------------------------------------------ memory order (issue 3)
+    # ------------------------------------------------------------------ memory order (docs/performance.md)
     def reorder(self):
         """Permute every per-particle array into the hash grid's cell order (the physics does not change: sums
         only change order).  Between steps only: it uses the RK scratch arrays, dead there, as buffers."""
@@ -457,7 +456,7 @@ class Solver:
             self._gather_all(n_alive)
             st.n = n_alive
         names = ("spawned", "inlet_to_fluid", "fluid_to_outlet", "outlet_to_fluid", "deleted", "n_fluid")
-        out = {k: int(c) for k, c in zip(names, counts)}
+        out = {k: int(c) for k, c in zip(names, counts, strict=True)}
         out.update(mass_in=float(masses[0]), mass_out=float(masses[1]), mass_back=float(masses[2]),
                    mass_deleted=float(masses[3]), n=self.n)
         return out

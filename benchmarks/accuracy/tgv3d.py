@@ -1,4 +1,4 @@
-"""3D Taylor-Green vortex, Re = 1600 (issue 8): kinetic energy and dissipation against the spectral DNS.
+"""3D Taylor-Green vortex, Re = 1600: kinetic energy and dissipation against the spectral DNS.
 
     python benchmarks/accuracy/tgv3d.py --device cuda --resolution 64 --resolution 128 --les both --t-end 20
     python benchmarks/accuracy/tgv3d.py --device cpu --resolution 8 --t-end 0.03 --output-every 0.01   # smoke test
@@ -32,7 +32,7 @@ T_EPS_MAX_REF = 8.97
 EK0_REF = 0.125
 EPS0_REF = 0.75 / 1600.0  # nu <|omega|^2> at t = 0, from the initial field
 # "on": the delta-LES-SPH defaults; "off": classical delta-SPH without mu^T; "sigma": the defaults with Nicoud's sigma
-# model for mu^T (Model.sgs_model, issue 37)
+# model for mu^T (Model.sgs_model)
 LES = {"on": {}, "off": {"density_diffusion": "classical", "delta": 0.1, "C_S": 0.0}, "sigma": {"sgs_model": "sigma"}}
 
 
@@ -141,11 +141,12 @@ def chart(results, ref, base, device_name):
         card = r.get("device_name", device_name).replace("NVIDIA ", "")
         return f"{r['resolution']}^3 LES {r['les']}" + (f" ({card})" if mixed else "")
 
-    series = [{"label": label(r), "points": [(t, e, "") for t, e in zip(r["t"], r["eps"])]} for r in results]
+    series = [{"label": label(r), "points": [(t, e, "") for t, e in zip(r["t"], r["eps"], strict=True)]}
+              for r in results]
     if ref is not None:
         step = max(1, len(ref["t"]) // 200)
-        series.append({"label": "spectral DNS 512^3", "points": [(t, e, "") for t, e in
-                                                                 zip(ref["t"][::step], ref["eps"][::step])]})
+        points = [(t, e, "") for t, e in zip(ref["t"][::step], ref["eps"][::step], strict=True)]
+        series.append({"label": "spectral DNS 512^3", "points": points})
     series.append({"label": "reference peak", "points": [(T_EPS_MAX_REF, EPS_MAX_REF, "8.97, 0.01286")]})
     title_cards = ", ".join(c.replace("NVIDIA ", "") for c in cards) if mixed else device_name
     line_chart(series, f"Taylor-Green 3D, Re 1600: -dE/dt ({title_cards})", "t V0/L", "-dE_k/dt",
@@ -173,8 +174,8 @@ def main(argv=None):
     ap.add_argument("--reference", default=None, help="spectral_Re1600_512.gdiag (t, E_k, -dE/dt, enstrophy)")
     ap.add_argument("--out", default="benchmarks/results")
     a = ap.parse_args(argv)
-    from warp_sph.render.figure import require_matplotlib
     from warp_sph.device import resolve_device
+    from warp_sph.render.figure import require_matplotlib
 
     require_matplotlib(COMMAND)  # the chart at the end: refused now rather than after the runs
     ref = read_reference(a.reference) if a.reference else None

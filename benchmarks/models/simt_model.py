@@ -1,4 +1,4 @@
-"""Model of the heavy passes' SIMT efficiency on a GPU, measured from the real particle order (issue 3 roofline).
+"""Model of the heavy passes' SIMT efficiency on a GPU, measured from the real particle order (the roofline of docs/performance.md).
 
     python benchmarks/models/simt_model.py [--resolution 48] [--warp 32] [--cell-factor 1.0]
 
@@ -19,6 +19,9 @@ import numpy as np
 import warp as wp
 
 import warp_sph as ws
+
+# forward-only kernels, as the package's own (a module option; wp.config is left alone)
+wp.set_module_options({"enable_backward": False})
 
 
 @wp.kernel

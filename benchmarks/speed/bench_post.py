@@ -1,4 +1,4 @@
-"""Time the post-processing of one output frame against solver steps on `dam_break_3d` (issue 6, acceptance 7).
+"""Time the post-processing of one output frame against solver steps on `dam_break_3d`.
 
     python benchmarks/speed/bench_post.py --device cuda --resolution 196 [--steps 20] [--q 200] [--json out.json]
     python benchmarks/speed/bench_post.py --device cpu --resolution 8 --steps 2          # small CPU check
@@ -22,10 +22,10 @@ import time
 import warp as wp
 
 import warp_sph as ws
+from warp_sph.device import resolve_device
 from warp_sph.post.diagnostics import particle_diagnostics
 from warp_sph.render.iso import snapshot_surfaces
 from warp_sph.render.usd import UsdRunWriter
-from warp_sph.device import resolve_device
 
 
 def _sync(dev):

@@ -1,4 +1,4 @@
-"""Diagnostic driver for issue 4 acceptance 1 (two-layer tank at rest): runs a scene on the CPU with an optional
+"""Diagnostic driver for the two-layer tank at rest (docs/multiphase.md#two-layer-tank): runs a scene on the CPU with an optional
 settling phase done from the host between batches of steps (not a solver option):
   --ramp T    gravity ramped up over t_damp = T sqrt(H/g) with the Adami 2012 profile g(t) = g 0.5 (sin((-0.5 +
               t/t_damp) pi) + 1), set on the solver's SPHParams every --chunk steps (use with the scene parameter
@@ -10,14 +10,19 @@ the fastest particle sits (wall, corner, interface band of +-3 dx, lid = top of 
 docs/multiphase.md#two-layer-tank (settling levers).
   python benchmarks/studies/two_layer_settle.py two_layer_hydrostatic_2d --res 20 --t-end 2 --every 0.25 \
       [--set KEY=VALUE] [--scene-set KEY=VALUE] [--ramp T] [--tau S --damp-until T] [--air-c0 C] [--json F]"""
-import argparse, json, math, sys, time
+import argparse
+import importlib
+import json
+import math
+import time
+
 import numpy as np
 import warp as wp
+
 import warp_sph as ws
 from warp_sph import Kind
-from warp_sph.simulation import Simulation
 from warp_sph.model import coerce_model_value
-import importlib
+from warp_sph.simulation import Simulation
 
 ap = argparse.ArgumentParser()
 ap.add_argument("scene", default="two_layer_hydrostatic_2d")

@@ -1,4 +1,4 @@
-"""`warp-sph bench accuracy --tiny` (issue 8): the JSON, PNG and SVG exist and hold one series per variant and case
+"""`warp-sph bench accuracy --tiny`: the JSON, PNG and SVG exist and hold one series per variant and case
 (read back: the PNG's size and each series' colour, the SVG's series groups and their points), the errors are
 measured against the references and the Pareto front is the non-dominated set."""
 import json
@@ -8,8 +8,8 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-
 from conftest import load_benchmark
+
 from warp_sph.cli import main
 
 _chart = load_benchmark("accuracy/chart.py")

@@ -1,4 +1,4 @@
-"""Issue 5/7 on the CPU: a two-phase `davinci_jet` run dir (H_J/dx = 5, a small pool, 0.06 s) from the CLI, then
+"""The Da Vinci jet and its renders on the CPU: a two-phase `davinci_jet` run dir (H_J/dx = 5, a small pool, 0.06 s) from the CLI, then
 `warp-sph render` produces the four views (3D iso-surface, slice, air particles, leonardo top view)."""
 import glob
 import json
@@ -6,8 +6,8 @@ import os
 
 import numpy as np
 import pytest
-from warp_sph import Kind
 
+from warp_sph import Kind
 from warp_sph.cli import main
 from warp_sph.io.hdf5 import read_snapshot
 

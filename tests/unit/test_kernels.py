@@ -9,9 +9,10 @@ kernel on a square/cubic lattice, not of the code).
 import math
 
 import numpy as np
-from warp_sph import Kind
 import pytest
 import warp as wp
+
+from warp_sph import Kind
 
 wp.init()
 
@@ -32,6 +33,9 @@ from warp_sph.kernels.terms import (  # noqa: E402
     tensile_switch_pressure,
     viscous_smagorinsky,
 )
+
+# forward-only kernels, as the package's own (a module option; wp.config is left alone)
+wp.set_module_options({"enable_backward": False})
 
 DEV = "cpu"
 

@@ -1,4 +1,4 @@
-"""Offline renderer (issue 7, acceptance 1): known scenes against analytic answers.
+"""Offline renderer: known scenes against analytic answers.
 
 - a sphere mesh seen by a pinhole camera projects to the conic of its tangent cone; on the image plane z = 1 that
   ellipse has area pi K / sqrt(A cos^2 a) (A = cos^2 a - sin^2 t, K = sin^2 t cos^2 t / A + cos^2 t - cos^2 a; a the
@@ -19,8 +19,7 @@ import warp as wp
 wp.init()
 
 from warp_sph.render import colormaps  # noqa: E402
-from warp_sph.render.raycast import (SPHERES, Camera, Lighting, MeshPart, Renderer, Spheres,  # noqa: E402
-                                     fit_camera)
+from warp_sph.render.raycast import SPHERES, Camera, Lighting, MeshPart, Renderer, Spheres, fit_camera  # noqa: E402
 
 DEV = "cpu"
 BG = (0.2, 0.3, 0.4)

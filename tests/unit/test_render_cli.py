@@ -1,4 +1,4 @@
-"""`warp-sph render RUN_DIR` (issue 7, acceptance 2) on small run directories (CPU, 160x90 pixels):
+"""`warp-sph render RUN_DIR` on small run directories (CPU, 160x90 pixels):
 
 - a 3D run (a tank with a water box carrying a Gaussian vortex, so that Q > 0 in its core), single-phase and with
   the upper layer of the fluid made air (phase 1, synthetic two-phase): all four views are written, from the HDF5
@@ -115,9 +115,9 @@ def test_four_views_hdf5_and_pictures(run_dirs, tmp_path):
 
 
 def test_four_views_from_usd_stage(run_dirs, tmp_path):
-    from warp_sph.render.post import post_run
-
     import shutil
+
+    from warp_sph.render.post import post_run
 
     d = str(tmp_path / "run")
     shutil.copytree(run_dirs["two"], d)
