@@ -9,6 +9,9 @@ test_surface_band.py measures the force), and the run blows up: measured at W/dx
 at rho/rho0 0.70-0.80 in the sheet on the left wall (x = 0.007 m, z = 1.34 m; the blow-up report names class,
 lambda and neighbours); at W/dx = 40 at 0.22 s, also at C_ac = 1.0 (not a time-step matter).  With the detected
 band (surface + vicinity + splash, Sun 2018; the default "auto") the run goes on (to 1.0 s at 20, 0.6 s at 40).
+Those measurements had the shifting's M3 term on, an energy source on its own (docs/decisions/019-m3-off-with-m2.md);
+with M3 off, the default since, the lambda band too reaches T_END here, so the lambda band's failure is shown with M3
+on, the model it was measured with.
 """
 import numpy as np
 import pytest
@@ -19,8 +22,8 @@ RES = 20
 T_END = 0.45  # past the lambda band's blow-up (0.37 s at this resolution)
 
 
-def _run(device, band):
-    scene = ws.scenes.load("slug_impact_2d", resolution=RES, model={"surface_band": band})
+def _run(device, band, **model):
+    scene = ws.scenes.load("slug_impact_2d", resolution=RES, model={"surface_band": band, **model})
     sim = ws.Simulation(scene, device=device, quiet=True)
     try:
         sim.run(t_end=T_END, output_every=0.05)
@@ -31,7 +34,7 @@ def _run(device, band):
 
 
 def test_slug_impact_blows_up_with_the_lambda_band_and_holds_with_the_detected_one(device):
-    weak, blew = _run(device, "lambda")
+    weak, blew = _run(device, "lambda", shifting_m3=True)
     assert blew is not None, "the lambda band was expected to blow up (measured at t = 0.37 s)"
     assert "density ratio out of bounds" in blew or "NaN" in blew, blew
     assert weak.time < T_END
