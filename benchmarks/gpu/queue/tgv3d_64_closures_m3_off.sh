@@ -2,10 +2,4 @@
 # The 3D Taylor-Green vortex at Re = 1600, 64^3, to t = 11 with the three closures (defaults, LES off, the sigma model) and M3 off (decision 019): eps_max and t(eps_max) against the DNS (1.2858e-2 at t = 8.97), for docs/validation.md#tgv3d
 # priority: 4
 set -uo pipefail
-export PYTHONUNBUFFERED=1
-nvidia-smi --query-gpu=name,memory.total,driver_version --format=csv,noheader | tee "$OUT/card.txt"
-timeout -k 20 470 python3 benchmarks/accuracy/tgv3d.py --device cuda --resolution 64 --les all --t-end 11 \
-  --output-every 0.1 --out "$OUT" 2>&1 | grep -v "^Module" > "$OUT/tgv3d_64.log"
-grep "^\[tgv3d\]" "$OUT/tgv3d_64.log"
-echo "| card | N^3 | closure | eps_max error | t(eps_max) error |"
-grep "^\[tgv3d\].*eps_max" "$OUT/tgv3d_64.log" | sed -E "s/^\[tgv3d\] ([0-9]+)\^3 LES ([a-z]+):.*\(([-+0-9.]+%)\) at t = [0-9.]+ \(([-+0-9.]+)\).*/| $(head -1 "$OUT/card.txt" | cut -d, -f1) | \1 | \2 | \3 | \4 |/"
+exec bash benchmarks/gpu/tgv_job.sh 64 all 11
