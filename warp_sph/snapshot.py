@@ -74,7 +74,7 @@ FIELDS = (
               doc="||D|| = sqrt(2 D:D)"),
     FieldSpec("shift_velocity", (N, DIM), "float32", "m/s", fluid_only=True, source="scratch.du",
               doc="particle-shifting velocity"),
-    FieldSpec("Q", (N,), "float32", "1/s^2", fluid_only=True, doc="Q criterion (seed eq. 7; kernels/post.py)"),
+    FieldSpec("Q", (N,), "float32", "1/s^2", fluid_only=True, doc="Q criterion (seed eq. 7; kernels/diagnostics.py)"),
     FieldSpec("vorticity", (N, 3), "float32", "1/s", fluid_only=True),
     FieldSpec("velocity_gradient", (N, DIM, DIM), "float32", "1/s", fluid_only=True,
               doc="G[a, b] = du_a/dx_b, renormalised"),

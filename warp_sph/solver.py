@@ -12,17 +12,23 @@ import warp as wp
 
 from warp_sph.kernels import integrate, passes_legacy, reorder
 from warp_sph.kernels import open_boundary as obk
+from warp_sph.kernels.eos import launch_eos
+from warp_sph.kernels.free_surface import launch_free_surface
+from warp_sph.kernels.gradients import launch_gradients
 from warp_sph.kernels.kernel_fn import wendland_c2_alpha, wendland_c2_value
 from warp_sph.kernels.neighbours import Neighbours
 from warp_sph.kernels.params import SPHParams
-from warp_sph.kernels.passes import (
+from warp_sph.kernels.pass_config import (
     DIFFUSION_CLASSICAL,
     DIFFUSION_LES,
     DIFFUSION_MOLTENI,
     DIFFUSION_NONE,
     PassConfig,
-    build_passes,
 )
+from warp_sph.kernels.passes import build_passes
+from warp_sph.kernels.rhs import launch_rhs
+from warp_sph.kernels.vicinity import launch_shift
+from warp_sph.kernels.walls import launch_walls
 
 from .errors import CapacityError, ConfigError
 from .neighbours import NeighbourGrid, NeighbourList, default_max_neighbours
@@ -51,7 +57,7 @@ def pass_config(pset) -> PassConfig:
         sgs_sigma=m.sgs_model == "sigma",
         tensile_switch=m.tensile_switch,
         surface_pressure={"switch": 0, "plus": 1, "clamp": 2}[m.surface_pressure],
-        surface_band_detected=m.surface_band != "lambda",  # "auto" falls back where no detection runs (passes.py)
+        surface_band_detected=m.surface_band != "lambda",  # "auto" falls back where no detection runs (kernels/rhs.py)
         pst=m.shifting != "none",
         free_surface=m.free_surface,
         shifting_terms=m.shifting_terms,
@@ -182,7 +188,8 @@ class Solver:
         self.capacity = self.state.capacity
         self.scratch = Scratch(self.capacity, device, store_renormalisation, multiphase=self.cfg.multiphase,
                                open_boundaries=self.open, sgs_sigma=self.cfg.sgs_sigma)
-        self._sgs_arg = [] if self.legacy else [self.scratch.sgs_rate]  # the legacy kernels take no sgs_rate
+        self.particles = self.state.arrays()  # the typed structs the pass launchers take (kernels/fields.py)
+        self.grads = self.scratch.gradients()
         self.grid = NeighbourGrid(pset.domain_lo, pset.domain_hi, self.prm.R, pset.dim, self.capacity, device,
                                   cell_factor=grid_cell_factor)
         self.nlist = None
@@ -197,7 +204,6 @@ class Solver:
         # the hash grid only when the list is rebuilt (wp.capture_if; experimental, not with open boundaries, whose
         # stage kernel queries the grid)
         self.skip_grid = bool(verlet_skip_grid) and self.nlist is not None and not pset.open_boundaries
-        self._nb_arg = self.grid.id if self.legacy else self.nb
         self.ob = device_struct(pset.open_boundaries, self.model, pset.dx, pset.dim, pset.gravity, device)
         ids = self.state.id.numpy()[: pset.n]
         self.next_id = int(ids.max()) + 1 if len(ids) else 0  # ids of spawned particles continue from here
@@ -264,49 +270,61 @@ class Solver:
                                          self.prm, self.ob, sc.shift_scale], device=self.device)
 
     def launch_eos(self):
-        st = self.state
-        wp.launch(self.passes.eos, self.n, [st.kind, st.phase, st.rhop, st.p, self.prm], device=self.device)
+        if self.legacy:
+            return self._legacy_launch("eos")
+        launch_eos(self.passes.eos, self.n, self.particles, self.prm, self.device)
 
     def launch_walls(self):
-        st = self.state
-        wp.launch(self.passes.walls, self.n,
-                  [self._nb_arg, st.x, st.v, st.rhop, st.kind, st.phase, st.p, st.v_ext, self.prm,
-                   self.scratch.p_wall_other],
-                  device=self.device)
+        if self.legacy:
+            return self._legacy_launch("walls")
+        launch_walls(self.passes.walls, self.n, self.nb, self.particles, self.prm, self.scratch.p_wall_other,
+                     self.device)
 
     def launch_gradients(self, update_shift=True):
-        st, sc = self.state, self.scratch
-        wp.launch(
-            self.passes.gradients, self.n,
-            [self._nb_arg, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, st.phase, st.p, sc.p_wall_other, self.prm,
-             int(update_shift), sc.other_dir, sc.L, sc.lam, sc.nrm, sc.grad_rho, sc.norm_D, *self._sgs_arg, sc.du,
-             sc.nneigh, sc.wall_dir, sc.nrm_raw, sc.shift_scale],
-            device=self.device, block_dim=self.block_dim,
-        )
+        if self.legacy:
+            return self._legacy_launch("gradients", update_shift)
+        sc = self.scratch
+        launch_gradients(self.passes.gradients, self.n, self.nb, self.particles, sc.p_wall_other, sc.shift_scale,
+                         self.prm, update_shift, self.grads, self.device, self.block_dim)
 
     def launch_free_surface(self):
-        st, sc = self.state, self.scratch
-        wp.launch(self.passes.free_surface, self.n,
-                  [self._nb_arg, st.x, st.kind, sc.lam, sc.nrm, sc.nneigh, self.prm, sc.fs], device=self.device)
+        if self.legacy:
+            return self._legacy_launch("free_surface")
+        launch_free_surface(self.passes.free_surface, self.n, self.nb, self.particles, self.grads, self.prm,
+                            self.scratch.fs, self.device)
 
     def launch_shift(self):
-        st, sc = self.state, self.scratch
-        if self.cfg.surface_scatter:
-            wp.launch(self.passes.mark_vicinity, self.n, [self._nb_arg, st.x, st.kind, self.prm, sc.fs],
-                      device=self.device)
-        wp.launch(self.passes.shift, self.n,
-                  [self._nb_arg, st.x, st.kind, sc.nrm_raw, sc.wall_dir, sc.other_dir, self.prm, sc.fs, sc.du,
-                   sc.shift_scale],
-                  device=self.device)
+        if self.legacy:
+            return self._legacy_launch("shift")
+        launch_shift(self.passes.mark_vicinity, self.passes.shift, self.n, self.nb, self.particles, self.grads,
+                     self.scratch.shift_scale, self.prm, self.scratch.fs, self.device)
 
     def launch_rhs(self, reduce_stats=False):
-        st, sc = self.state, self.scratch
-        wp.launch(
-            self.passes.rhs, self.n,
-            [self._nb_arg, st.x, st.v, st.v_ext, st.rhop, st.mass, st.p, st.kind, st.phase, sc.p_wall_other, sc.grad_rho,
-             sc.norm_D, *self._sgs_arg, sc.du, sc.lam, sc.fs, st.wall_mirror, self.prm, self._n_stats(reduce_stats), sc.drho_dt, sc.dv_dt, sc.stats],
-            device=self.device, block_dim=self.block_dim,
-        )
+        if self.legacy:
+            return self._legacy_launch("rhs", reduce_stats)
+        sc = self.scratch
+        launch_rhs(self.passes.rhs, self.n, self.nb, self.particles, sc.p_wall_other, self.grads, sc.fs, self.prm,
+                   self._n_stats(reduce_stats), sc.drho_dt, sc.dv_dt, sc.stats, self.device, self.block_dim)
+
+    def _legacy_launch(self, name, flag=False):
+        """The earlier kernels (kernels/passes_legacy.py, positional arguments over the hash grid)."""
+        st, sc, g, k = self.state, self.scratch, self.grid.id, self.passes
+        args = {
+            "eos": [st.kind, st.phase, st.rhop, st.p, self.prm],
+            "walls": [g, st.x, st.v, st.rhop, st.kind, st.phase, st.p, st.v_ext, self.prm, sc.p_wall_other],
+            "gradients": [g, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, st.phase, st.p, sc.p_wall_other,
+                          self.prm, int(flag), sc.other_dir, sc.L, sc.lam, sc.nrm, sc.grad_rho, sc.norm_D, sc.du,
+                          sc.nneigh, sc.wall_dir, sc.nrm_raw, sc.shift_scale],
+            "free_surface": [g, st.x, st.kind, sc.lam, sc.nrm, sc.nneigh, self.prm, sc.fs],
+            "shift": [g, st.x, st.kind, sc.nrm_raw, sc.wall_dir, sc.other_dir, self.prm, sc.fs, sc.du, sc.shift_scale],
+            "rhs": [g, st.x, st.v, st.v_ext, st.rhop, st.mass, st.p, st.kind, st.phase, sc.p_wall_other, sc.grad_rho,
+                    sc.norm_D, sc.du, sc.lam, sc.fs, st.wall_mirror, self.prm, self._n_stats(flag), sc.drho_dt,
+                    sc.dv_dt, sc.stats],
+        }[name]
+        if name == "shift" and self.cfg.surface_scatter:
+            wp.launch(k.mark_vicinity, self.n, [g, st.x, st.kind, self.prm, sc.fs], device=self.device)
+        heavy = name in ("gradients", "rhs")
+        wp.launch(getattr(k, name), self.n, args, device=self.device, block_dim=self.block_dim if heavy else 256)
 
     def _n_stats(self, reduce_stats):
         """How many leading particles the RHS reduces into the dt maxima (0: none)."""

@@ -4,6 +4,8 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from warp_sph.kernels.fields import Gradients, Particles
+
 ERR_RHO_RESET = [1.0e30, -1.0e30]  # err_rho before any out-of-bounds density
 
 
@@ -67,6 +69,13 @@ class ParticleState:
     def integrated(self):
         return (self.x, self.v, self.rhop)
 
+    def arrays(self) -> Particles:
+        """The per-particle arrays as the struct the pass launchers take (kernels/fields.py)."""
+        pa = Particles()
+        for name in ("x", "v", "v_ext", "rhop", "mass", "p", "kind", "phase", "wall_mirror"):
+            setattr(pa, name, getattr(self, name))
+        return pa
+
 
 class Scratch:
     """Per-stage derived fields and RK storage (allocated once; no allocation in the step loop)."""
@@ -113,3 +122,11 @@ class Scratch:
         self.err_count = wp.zeros(3, dtype=wp.int32, device=device)
         self.err_index = wp.full(3, 2**31 - 1, dtype=wp.int32, device=device)  # smallest particle id per error
         self.err_rho = wp.array(ERR_RHO_RESET, dtype=float, device=device)  # out-of-bounds rho/rho0 range
+
+    def gradients(self) -> Gradients:
+        """The fields of the gradients pass as the struct the pass launchers take (kernels/fields.py)."""
+        g = Gradients()
+        for name in ("lam", "nrm", "nrm_raw", "L", "grad_rho", "norm_D", "sgs_rate", "du", "wall_dir", "other_dir",
+                     "nneigh"):
+            setattr(g, name, getattr(self, name))
+        return g

@@ -133,7 +133,7 @@ def k_renormalised_gradient(
         r = wp.length(x_ji)
         if r < R and r > 1.0e-9 * h:
             M += renormalisation_matrix_term(x_ji, wendland_c2_grad(x_ji, r, h, alpha), V[j])
-    M[2, 2] = 1.0  # 2D, as kernels/passes.py does
+    M[2, 2] = 1.0  # 2D, as kernels/gradients.py does
     lam = min_eigenvalue_2d(M)
     L = guarded_inverse(M, lam, 1.0e-3, 0.1)
     g = wp.vec3(0.0)

@@ -172,7 +172,7 @@ def test_two_phase_step_rules():
         ws.Model(two_phase_dt="fast")
     with pytest.raises(ws.ConfigError, match="tensile_switch_phases"):
         ws.Model(tensile_switch_phases="air")
-    # the option compiles in only where it is selected (wp.static in kernels/passes.py)
+    # the option compiles in only where it is selected (wp.static in kernels/rhs.py)
     sc = ws.scenes.load("two_layer_hydrostatic_2d", resolution=10, model={"interface_pressure": "impedance"})
     cfg = pass_config(sc.build())
     assert cfg.interface_pressure_impedance and not cfg.switch_further_phases

@@ -1,5 +1,5 @@
 """Neighbour search: wp.HashGrid queries as the solver uses them (warp_sph/neighbours.py, the periodic images of
-kernels/params.py as kernels/passes.py loops over them) against brute force numpy.
+kernels/params.py as the neighbour loop of kernels/neighbours.py visits them) against brute force numpy.
 
 Sets are compared exactly, with one caveat stated in `_compare`: pairs whose float64 distance lies within 1e-5 R
 of R are "don't care" (float32 rounding of |x_j - x_i| may put them on either side of r < R); the tests assert that
@@ -51,7 +51,7 @@ def k_query_periodic(
     grid: wp.uint64, x: wp.array(dtype=wp.vec3), prm: SPHParams, nimg: int, img0: int,
     nbr: wp.array2d(dtype=wp.int32), cnt: wp.array(dtype=wp.int32),
 ):
-    # the image loop of kernels/passes.py (gradients / rhs): images img0 .. img0 + nimg - 1
+    # the image loop of kernels/neighbours.py (hash-grid path): images img0 .. img0 + nimg - 1
     i = wp.tid()
     xi = x[i]
     c = int(0)

@@ -1,4 +1,4 @@
-"""Per-particle vortex diagnostics of a Solver's current state (kernels/post.py): G, omega, Q, ||D||.
+"""Per-particle vortex diagnostics of a Solver's current state (kernels/diagnostics.py): G, omega, Q, ||D||.
 
 Used by Simulation.snapshot (the Q, vorticity and velocity_gradient fields of every snapshot) and by `warp-sph post`
 (recomputed from HDF5 files), so it sits in the core, below the renderer."""
@@ -8,8 +8,8 @@ import numpy as np
 import warp as wp
 
 from warp_sph.device import resolve_device
+from warp_sph.kernels.diagnostics import diagnostics_kernel, launch_diagnostics
 from warp_sph.kernels.enums import Kind, SurfaceClass
-from warp_sph.kernels.post import build_diagnostics
 from warp_sph.snapshot import particleset_from_snapshot
 from warp_sph.solver import Solver
 
@@ -23,10 +23,8 @@ def particle_diagnostics(solver) -> dict:
     cfg = solver.cfg
     out = {"G": wp.empty(n, dtype=wp.mat33, device=dev), "omega": wp.empty(n, dtype=wp.vec3, device=dev),
            "Q": wp.empty(n, dtype=float, device=dev), "norm_D": wp.empty(n, dtype=float, device=dev)}
-    st = solver.state
-    wp.launch(build_diagnostics(cfg.dim, cfg.periodic, cfg.multiphase), n,
-              [solver.grid.id, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, st.phase, solver.prm],
-              [out["G"], out["omega"], out["Q"], out["norm_D"]], device=dev)
+    launch_diagnostics(diagnostics_kernel(cfg.dim, cfg.periodic, cfg.multiphase), n, solver.grid.id,
+                       solver.particles, solver.prm, out["G"], out["omega"], out["Q"], out["norm_D"], device=dev)
     return out
 
 
