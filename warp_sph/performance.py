@@ -23,8 +23,8 @@ class Performance:
     support, ~1.3 x 4/3 pi ((R + s)/dx)^3; 200 in 3D at h = 1.5 dx: 800 B/particle), overflow raises CapacityError at
     the next host check.  False: the hash-grid query in every pass (the lean path, ~300 B/particle).
     verlet_skip_grid: build the hash grid only when the list is rebuilt (wp.capture_if, a conditional node in the
-    CUDA graph; experimental).  legacy_passes: the hash-grid kernels before the one-loop kernels (kernels/passes_legacy.py, hash grid; for A/B
-    benchmarks of the one-loop refactor)."""
+    CUDA graph; experimental).  An earlier version of the kernels is timed from its commit's tree
+    (benchmarks/speed/ab_step.sh, docs/performance.md#ab)."""
 
     reorder_every: int | None = None
     cuda_graph: bool | None = None
@@ -35,7 +35,6 @@ class Performance:
     verlet_skin: float = 0.1  # skin s / R
     max_neighbours: int | None = None
     verlet_skip_grid: bool = False
-    legacy_passes: bool = False
 
     @classmethod
     def reference(cls) -> Performance:
@@ -65,9 +64,8 @@ class Performance:
         m = self.max_neighbours
         if m is not None and (isinstance(m, bool) or not isinstance(m, (int, np.integer)) or not 1 <= m <= 4096):
             raise ConfigError(f"Performance.max_neighbours must be None or an integer in [1, 4096], got {m!r}")
-        for k in ("verlet_skip_grid", "legacy_passes"):
-            if not isinstance(getattr(self, k), bool):
-                raise ConfigError(f"Performance.{k} must be True or False, got {getattr(self, k)!r}")
+        if not isinstance(self.verlet_skip_grid, bool):
+            raise ConfigError(f"Performance.verlet_skip_grid must be True or False, got {self.verlet_skip_grid!r}")
 
     def resolved(self, device, check_every: int) -> Performance:
         """The settings with the device defaults filled in."""
@@ -79,4 +77,4 @@ class Performance:
                            block_dim=None if self.block_dim is None else int(self.block_dim),
                            neighbour_list=nl, verlet_skin=float(self.verlet_skin),
                            max_neighbours=None if self.max_neighbours is None else int(self.max_neighbours),
-                           verlet_skip_grid=bool(self.verlet_skip_grid), legacy_passes=bool(self.legacy_passes))
+                           verlet_skip_grid=bool(self.verlet_skip_grid))

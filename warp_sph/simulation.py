@@ -221,7 +221,7 @@ class Simulation:
                 solver = Solver(pset, self.device, surface_scatter=perf.surface_scatter,
                                 grid_cell_factor=perf.grid_cell_factor, block_dim=perf.block_dim, capacity=capacity,
                                 neighbour_list=perf.neighbour_list, verlet_skin=perf.verlet_skin,
-                                max_neighbours=perf.max_neighbours, legacy_passes=perf.legacy_passes,
+                                max_neighbours=perf.max_neighbours,
                                 verlet_skip_grid=perf.verlet_skip_grid)
         except MemoryError:
             raise ConfigError(_no_memory_message(self.device, pset, capacity, "host memory")) from None

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import warp as wp
 
-from warp_sph.kernels import integrate, passes_legacy, reorder
+from warp_sph.kernels import integrate, reorder
 from warp_sph.kernels import open_boundary as obk
 from warp_sph.kernels.eos import launch_eos
 from warp_sph.kernels.free_surface import launch_free_surface
@@ -150,7 +150,7 @@ class Solver:
 
     def __init__(self, pset, device, surface_scatter=True, store_renormalisation=False, grid_cell_factor=1.0,
                  block_dim=None, capacity=None, neighbour_list=False, verlet_skin=0.1, max_neighbours=None,
-                 legacy_passes=False, verlet_skip_grid=False):
+                 verlet_skip_grid=False):
         self.pset = pset
         self.model = pset.model
         self.device = device
@@ -158,21 +158,15 @@ class Solver:
         R = float(self.prm.R)
         skin = float(verlet_skin) * R
         self.list_note = None  # why a requested neighbour list is not used
-        use_list = bool(neighbour_list) and not legacy_passes
+        use_list = bool(neighbour_list)
         if use_list and np.any((pset.period > 0) & (pset.period <= 2.0 * (R + skin) * 1.001)):
             # the list stores no image: the nearest image of x_j - x_i must be the only one within R + s
             use_list = False
             self.list_note = (f"a period of {pset.period.tolist()} is not above 2 (R + s) = {2 * (R + skin):.4g}: "
                               "the hash-grid path runs instead of the Verlet list")
-        self.legacy = bool(legacy_passes)
-        if self.legacy and self.model.sgs_model != "smagorinsky":
-            raise ConfigError("Performance(legacy_passes=True) runs the earlier hash-grid kernels, which know only "
-                              f"Model.sgs_model='smagorinsky' (got {self.model.sgs_model!r})")
         self.cfg = dataclasses.replace(pass_config(pset), surface_scatter=bool(surface_scatter),
                                        store_renormalisation=bool(store_renormalisation), neighbour_list=use_list)
-        if self.legacy and self.cfg.multiphase and self.cfg.interface_pressure_impedance:
-            raise ConfigError("interface_pressure='impedance' is not in the legacy passes (kernels/passes_legacy.py)")
-        self.passes = passes_legacy.build_passes(self.cfg) if self.legacy else build_passes(self.cfg)
+        self.passes = build_passes(self.cfg)
         self.has_walls = pset.n_wall > 0
         self.open = bool(pset.open_boundaries)
         if capacity is None:
@@ -270,61 +264,29 @@ class Solver:
                                          self.prm, self.ob, sc.shift_scale], device=self.device)
 
     def launch_eos(self):
-        if self.legacy:
-            return self._legacy_launch("eos")
         launch_eos(self.passes.eos, self.n, self.particles, self.prm, self.device)
 
     def launch_walls(self):
-        if self.legacy:
-            return self._legacy_launch("walls")
         launch_walls(self.passes.walls, self.n, self.nb, self.particles, self.prm, self.scratch.p_wall_other,
                      self.device)
 
     def launch_gradients(self, update_shift=True):
-        if self.legacy:
-            return self._legacy_launch("gradients", update_shift)
         sc = self.scratch
         launch_gradients(self.passes.gradients, self.n, self.nb, self.particles, sc.p_wall_other, sc.shift_scale,
                          self.prm, update_shift, self.grads, self.device, self.block_dim)
 
     def launch_free_surface(self):
-        if self.legacy:
-            return self._legacy_launch("free_surface")
         launch_free_surface(self.passes.free_surface, self.n, self.nb, self.particles, self.grads, self.prm,
                             self.scratch.fs, self.device)
 
     def launch_shift(self):
-        if self.legacy:
-            return self._legacy_launch("shift")
         launch_shift(self.passes.mark_vicinity, self.passes.shift, self.n, self.nb, self.particles, self.grads,
                      self.scratch.shift_scale, self.prm, self.scratch.fs, self.device)
 
     def launch_rhs(self, reduce_stats=False):
-        if self.legacy:
-            return self._legacy_launch("rhs", reduce_stats)
         sc = self.scratch
         launch_rhs(self.passes.rhs, self.n, self.nb, self.particles, sc.p_wall_other, self.grads, sc.fs, self.prm,
                    self._n_stats(reduce_stats), sc.drho_dt, sc.dv_dt, sc.stats, self.device, self.block_dim)
-
-    def _legacy_launch(self, name, flag=False):
-        """The earlier kernels (kernels/passes_legacy.py, positional arguments over the hash grid)."""
-        st, sc, g, k = self.state, self.scratch, self.grid.id, self.passes
-        args = {
-            "eos": [st.kind, st.phase, st.rhop, st.p, self.prm],
-            "walls": [g, st.x, st.v, st.rhop, st.kind, st.phase, st.p, st.v_ext, self.prm, sc.p_wall_other],
-            "gradients": [g, st.x, st.v, st.v_ext, st.rhop, st.mass, st.kind, st.phase, st.p, sc.p_wall_other,
-                          self.prm, int(flag), sc.other_dir, sc.L, sc.lam, sc.nrm, sc.grad_rho, sc.norm_D, sc.du,
-                          sc.nneigh, sc.wall_dir, sc.nrm_raw, sc.shift_scale],
-            "free_surface": [g, st.x, st.kind, sc.lam, sc.nrm, sc.nneigh, self.prm, sc.fs],
-            "shift": [g, st.x, st.kind, sc.nrm_raw, sc.wall_dir, sc.other_dir, self.prm, sc.fs, sc.du, sc.shift_scale],
-            "rhs": [g, st.x, st.v, st.v_ext, st.rhop, st.mass, st.p, st.kind, st.phase, sc.p_wall_other, sc.grad_rho,
-                    sc.norm_D, sc.du, sc.lam, sc.fs, st.wall_mirror, self.prm, self._n_stats(flag), sc.drho_dt,
-                    sc.dv_dt, sc.stats],
-        }[name]
-        if name == "shift" and self.cfg.surface_scatter:
-            wp.launch(k.mark_vicinity, self.n, [g, st.x, st.kind, self.prm, sc.fs], device=self.device)
-        heavy = name in ("gradients", "rhs")
-        wp.launch(getattr(k, name), self.n, args, device=self.device, block_dim=self.block_dim if heavy else 256)
 
     def _n_stats(self, reduce_stats):
         """How many leading particles the RHS reduces into the dt maxima (0: none)."""

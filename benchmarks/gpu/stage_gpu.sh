@@ -13,10 +13,24 @@
 #     carry [".gpu/a"]:    mkdir -p /tmp/wp && cp .gpu/a/* /tmp/wp/
 #     carry [".gpu/b"]:    bash .gpu/b/install.sh >/dev/null && export PYTHONPATH=/tmp/site &&
 #                          python3 -m pip install -q --no-deps --no-build-isolation -e . >/dev/null 2>&1; <command>
+# The trees of AB_TREES for benchmarks/speed/ab_step.sh: .gpu/one/ab (one), .gpu/ab (two: a carry of its own).
 set -euo pipefail
 mode=${1:-one}; src=${2:-1.19.0}; shift $(( $# < 2 ? $# : 2 ))
 case "$mode" in one|two) ;; *) echo "usage: bash benchmarks/gpu/stage_gpu.sh [one|two] [WARP_WHEEL_OR_VERSION]" >&2; exit 2;; esac
 root=$(git rev-parse --show-toplevel); cd "$root"
+# AB_TREES: the commits benchmarks/speed/ab_step.sh times against each other on the card, each COMMIT or
+# COMMIT@PATHS (its bench_step.py paths).  Default: 804ff13@hashgrid_old (the kernels before the one neighbour loop,
+# each pass with its own hash-grid query: that tree's Performance(legacy_passes=True)) and this HEAD with its CUDA
+# default.  Each is `git archive` of the files a bench run needs, as <short hash>[@PATHS].tgz (~0.2 MB)
+stage_ab_trees() {
+  mkdir -p "$1"
+  for t in ${AB_TREES-804ff13@hashgrid_old HEAD}; do
+    c=${t%%@*}; tail=""; [[ "$t" == *@* ]] && tail="@${t#*@}"
+    git archive --format=tar.gz -o "$1/$(git rev-parse --short "$c")$tail.tgz" "$c" -- pyproject.toml README.md \
+      warp_sph kernels scenes render benchmarks/speed
+  done
+  ls "$1"
+}
 grep -qx '/.gpu/' .git/info/exclude 2>/dev/null || echo '/.gpu/' >> .git/info/exclude
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 if [ -f "$src" ]; then whl=$src; else
@@ -32,6 +46,7 @@ if [ "$mode" = two ]; then
   mv "$tmp/wso.part-aa" .gpu/a/; mv "$tmp"/wso.part-a[b-z] .gpu/b/
   (cd "$tmp/x" && tar -cJf "$root/.gpu/b/rest.tar.xz" --exclude=warp/bin/warp.so .)
   for w in "$@"; do cp "$w" .gpu/b/; done  # extra wheels (h5py's, say; the image has h5py too)
+  rm -rf .gpu/ab && stage_ab_trees .gpu/ab
   cat > .gpu/b/install.sh <<'EOF'
 #!/usr/bin/env bash
 # Call 2 of the two-call staging (call 1 copied .gpu/a/* to /tmp/wp): unpack warp into /tmp/site.
@@ -45,14 +60,16 @@ EOF
 fi
 
 rm -rf .gpu/one && mkdir -p .gpu/one
+stage_ab_trees .gpu/one/ab
 xz --x86 --lzma2=preset=9e,dict=512MiB -T1 -c "$tmp/x/warp/bin/warp.so" > .gpu/one/wso.xz
 (cd "$tmp/x" && tar -cf - --exclude=warp/bin/warp.so --exclude=warp/bin/warp-clang.so --exclude=warp/tests \
   --exclude=warp/examples --exclude='*.pyi' --exclude='warp/native/*.cpp' --exclude='warp/native/*.cu' . \
   | xz -9e > "$root/.gpu/one/rest.tar.xz")  # the native library's own sources and the stubs are not needed to run
 # the runs' kernels, compiled here for sm_90 with the same Warp (the wheel's own warp-clang gives the CPU pass)
 # STAGE_JOBS: which runs' kernels to precompile (default "tgv acc"; "dv" = the single-phase davinci_jet run with the
-# CUDA defaults; "bench" = benchmarks/speed/bench_step.py's hashgrid_old and verlet paths)
-declare -A JOBARGS=([tgv]="--tgv" [acc]="--accuracy full" [dv]="--davinci" [bench]="--bench-step hashgrid_old,verlet")
+# CUDA defaults; "bench" = benchmarks/speed/bench_step.py's hashgrid and verlet paths; the AB_TREES other than this
+# tree compile their kernels on the card)
+declare -A JOBARGS=([tgv]="--tgv" [acc]="--accuracy full" [dv]="--davinci" [bench]="--bench-step hashgrid,verlet")
 for name in ${STAGE_JOBS:-tgv acc}; do job="$name ${JOBARGS[$name]}"
   set -- $job; name=$1; shift
   WARP_CACHE_PATH="$tmp/kc_$name" PYTHONPATH="$tmp/x" "${PYTHON:-python3}" benchmarks/gpu/precompile_cuda.py --arch 90 "$@" \

@@ -2,7 +2,7 @@
 run of T seconds, for one or more code paths in the same process.
 
     python benchmarks/speed/bench_davinci.py --device cuda --resolution 20 [--phases 1] [--steps 100] [--project 10.4]
-        [--paths hashgrid_old,verlet] [--json out.json]
+        [--paths hashgrid,verlet] [--json out.json]
 
 --paths: Performance settings by name (benchmarks/speed/bench_step.py PATHS); each path builds the scene and runs it from
 t = 0.  A short table (ms/step, particle-steps/s, speed-up over the first path) is printed last.

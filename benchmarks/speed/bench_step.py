@@ -3,8 +3,7 @@
     python benchmarks/speed/bench_step.py --device cuda [--sizes 1e6,8e6,27e6,50e6] [--steps 20] [--shuffle] [--paths ...]
         [--json out.json]
 
-Paths (--paths, comma separated; default hashgrid_old,verlet):
-    hashgrid_old   the earlier kernels: one hash-grid query copied into every pass (Performance(legacy_passes=True))
+Paths (--paths, comma separated; default hashgrid,verlet):
     hashgrid       the one-loop kernels over the hash grid (Performance(neighbour_list=False): the lean path)
     verlet         the one-loop kernels over the Verlet list, skin 0.1 R (Performance(neighbour_list=True), the CUDA
                    default); verlet_skin05 / verlet_skin20: skin 0.05 R / 0.2 R; verlet_always: rebuilt every stage
@@ -12,6 +11,9 @@ Paths (--paths, comma separated; default hashgrid_old,verlet):
                    verlet_bd256 / verlet_bd64: 256 / 64 threads per block
     reference, optimised, optimised_half_cells, optimised_bd256, optimised_bd64: the performance paths (optimised =
                    Performance(), i.e. the default of the device)
+
+An earlier version of the code is timed with its own copy of this script, from its commit's tree:
+benchmarks/speed/ab_step.sh runs two or more trees alternately on one warm card (docs/performance.md#ab).
 
 Prints, per size: fluid/total particles, ms per step, particle-steps/s (fluid particles x steps / s), neighbour
 interactions/s (fluid pair visits of the two full passes, gradients and RHS, x stages / s; the
@@ -76,8 +78,7 @@ def time_passes(solver, reps=5):
     return out
 
 
-PATHS = {"hashgrid_old": lambda: ws.Performance(neighbour_list=False, legacy_passes=True),
-         "hashgrid": lambda: ws.Performance(neighbour_list=False),
+PATHS = {"hashgrid": lambda: ws.Performance(neighbour_list=False),
          "verlet": lambda: ws.Performance(neighbour_list=True),
          "verlet_skin05": lambda: ws.Performance(neighbour_list=True, verlet_skin=0.05),
          "verlet_skin20": lambda: ws.Performance(neighbour_list=True, verlet_skin=0.2),
@@ -189,8 +190,7 @@ def bench_size(n_target, device, steps, model=None, path="optimised", shuffle=Fa
         "shuffled": shuffle,
         "performance": {k: getattr(sim_perf, k) for k in ("reorder_every", "cuda_graph", "surface_scatter",
                                                            "grid_cell_factor", "block_dim", "neighbour_list",
-                                                           "verlet_skin", "max_neighbours", "verlet_skip_grid",
-                                                           "legacy_passes")},
+                                                           "verlet_skin", "max_neighbours", "verlet_skip_grid")},
         "list_note": note,
         "max_neighbours": max_n,
         "list_entries_mean": list_mean,
@@ -216,7 +216,7 @@ def main(argv=None):
     ap.add_argument("--device", default="cuda" if "--cpu" not in (argv or sys.argv) else "cpu")
     ap.add_argument("--sizes", default="1e6,8e6,27e6,50e6", help="target fluid particle counts, comma separated")
     ap.add_argument("--steps", type=int, default=20)
-    ap.add_argument("--paths", default="hashgrid_old,verlet", help="code paths to time, comma separated: "
+    ap.add_argument("--paths", default="hashgrid,verlet", help="code paths to time, comma separated: "
                     + ", ".join(PATHS))
     ap.add_argument("--shuffle", action="store_true", help="start from a random particle order (as after mixing)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="Model overrides")

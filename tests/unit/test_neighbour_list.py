@@ -1,12 +1,13 @@
-"""The one-loop kernels (kernels/neighbours.py) and the Verlet neighbour list against the earlier
-kernels (kernels/passes_legacy.py, one hash-grid query copied into every pass).
+"""The Verlet neighbour list (kernels/neighbours.py) against the hash-grid path of the same kernels.
 
-Why bitwise: the pair functions do the operations of the old loop bodies in the same order, and the list stores the
-neighbours in the hash-grid query order (the radius-(R + s) query visits the cells of the radius-R query in the same
-nested order).  A list rebuilt at every stage (skin 0) therefore gives bitwise the old sums.  With a skin the list is
-reused for some stages: its order is the grid order at the build, which differs from the current grid order only
-where a particle changed cell since; the same terms then enter a float32 sum in another order, a relative difference
-of ~ n_neighbours x 6e-8 per sum (~1e-6), grown over the steps; here it is measured below 1e-5 of each field's scale."""
+Why bitwise: the list stores the neighbours in the hash-grid query order (the radius-(R + s) query visits the cells of
+the radius-R query in the same nested order), and each pair function keeps its own cut-off test, so a list rebuilt at
+every stage (skin 0) gives bitwise the sums of the hash-grid loop: a list that misses, repeats or reorders a neighbour,
+or a periodic image shifted differently, shows.  With a skin the list is reused for some stages: its order is the grid
+order at the build, which differs from the current grid order only where a particle changed cell since; the same terms
+then enter a float32 sum in another order, a relative difference of ~ n_neighbours x 6e-8 per sum (~1e-6), grown over
+the steps; here it is measured below 1e-5 of each field's scale.  (The kernels before the one neighbour loop are timed
+and compared from their commit's tree: benchmarks/speed/ab_step.sh.)"""
 import numpy as np
 import pytest
 import warp as wp
@@ -14,7 +15,6 @@ import warp as wp
 import warp_sph as ws
 
 FIELDS = ("x", "v", "rho_perturbation", "p", "free_surface", "shift_velocity", "lambda")
-LEGACY = ws.Performance(neighbour_list=False, legacy_passes=True, reorder_every=0)
 GRID = ws.Performance(neighbour_list=False, reorder_every=0)
 LIST_EVERY_STAGE = ws.Performance(neighbour_list=True, verlet_skin=0.0, reorder_every=0)
 LIST = ws.Performance(neighbour_list=True, reorder_every=0)
@@ -33,8 +33,7 @@ SCENES = [("dam_break_2d", 10, 10), ("taylor_green_2d", 16, 6), ("channel_2d", 8
 
 
 @pytest.mark.parametrize("scene_name,res,steps", SCENES)
-def test_new_loops_match_old_kernels(scene_name, res, steps):
-    _, old = _run(scene_name, res, LEGACY, steps)
+def test_list_matches_the_hash_grid_path(scene_name, res, steps):
     grid_sim, grid = _run(scene_name, res, GRID, steps)
     l0_sim, l0 = _run(scene_name, res, LIST_EVERY_STAGE, steps)
     l_sim, lst = _run(scene_name, res, LIST, steps)
@@ -43,9 +42,8 @@ def test_new_loops_match_old_kernels(scene_name, res, steps):
     assert l0_sim.solver.nlist.builds_count() >= steps * n_stages  # skin 0: rebuilt at every stage (moving fluid)
     assert l_sim.solver.nlist.builds_count() < steps * n_stages  # skin 0.1 R: reused
     for k in FIELDS:
-        assert np.array_equal(old[k], grid[k]), f"hash-grid loop: {k}"
-        assert np.array_equal(old[k], l0[k]), f"list rebuilt every stage: {k}"
-        a, b = old[k].astype(np.float64), lst[k].astype(np.float64)
+        assert np.array_equal(grid[k], l0[k]), f"list rebuilt every stage: {k}"
+        a, b = grid[k].astype(np.float64), lst[k].astype(np.float64)
         scale = max(float(np.abs(a).max()), 1e-30)
         err = float(np.abs(a - b).max())
         assert err <= 1e-5 * scale, f"list with skin: {k} differs by {err:.3g} (scale {scale:.3g})"
@@ -133,8 +131,7 @@ def test_periodic_box_too_small_falls_back_to_grid():
 
 
 @pytest.mark.parametrize("bad", [dict(neighbour_list="yes"), dict(verlet_skin=-0.1), dict(verlet_skin=True),
-                                 dict(max_neighbours=0), dict(max_neighbours=2.5), dict(verlet_skip_grid=None),
-                                 dict(legacy_passes=1.0)])
+                                 dict(max_neighbours=0), dict(max_neighbours=2.5), dict(verlet_skip_grid=None)])
 def test_bad_neighbour_settings(bad):
     with pytest.raises(ws.ConfigError) as e:
         ws.Performance(**bad)
