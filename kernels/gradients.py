@@ -53,7 +53,6 @@ class GradAcc:
     ui: wp.vec3
     rpi: float
     ci: int
-    W_ref: float  # W(dr) of the PST tensile correction (docs/model.md#shifting)
     M: wp.mat33
     sgw: wp.vec3
     grho: wp.vec3
@@ -70,7 +69,6 @@ def gradients_pair(cfg: PassConfig):
     MULTI = cfg.multiphase
     OPEN = cfg.open_boundaries
     PST = cfg.pst
-    SHIFT_WALLS = cfg.shift_walls_in_sum
     NEED_GRAD_RHO = cfg.needs_grad_rho
     NEED_D = cfg.needs_strain_rate
 
@@ -114,9 +112,10 @@ def gradients_pair(cfg: PassConfig):
                 a.G += velocity_gradient_term(uj - a.ui, gW, V_j)
             if wp.static(PST):
                 if c.update_shift != 0:
-                    if fl_j or wp.static(SHIFT_WALLS):
-                        W = wendland_c2(r, prm.h, prm.alpha)
-                        a.dus += sun2019_shift_term(W, a.W_ref, prm.R_pst, prm.n_pst, gW, V_j)
+                    # walls in the sum (du_w = 0; docs/decisions/007-walls-in-the-shifting-sum.md); W(dr) at the
+                    # lattice spacing (docs/model.md#shifting)
+                    W = wendland_c2(r, prm.h, prm.alpha)
+                    a.dus += sun2019_shift_term(W, prm.W_dx, prm.R_pst, prm.n_pst, gW, V_j)
                     if not fl_j:
                         a.swall += gW * V_j
         return a
@@ -126,21 +125,10 @@ def gradients_pair(cfg: PassConfig):
 
 def gradients_start(cfg: PassConfig):
     """The context and the empty sums of fluid (or buffer) particle i."""
-    DIM = cfg.dim
     MULTI = cfg.multiphase
-    PST_LOCAL = cfg.pst_local_spacing
 
     @wp.func(inline=True)
     def start(pa: Particles, p_wall_other: wp.array(dtype=float), prm: SPHParams, update_shift: int, i: int):
-        rpi = pa.rhop[i]
-        W_ref = prm.W_dx  # W(dr) of the PST tensile correction (docs/model.md#shifting)
-        if wp.static(PST_LOCAL):
-            rho0_i = prm.rho0
-            if wp.static(MULTI):
-                rho0_i = prm.ph_rho0[pa.phase[i]]
-            # the particle's own spacing V_i^(1/n): a uniformly compressed lattice (hydrostatic column) then gets
-            # the same correction as the initial one, instead of a shift from dense to sparse
-            W_ref = wendland_c2(wp.pow(pa.mass[i] / (rho0_i + rpi), 1.0 / float(DIM)), prm.h, prm.alpha)
         c = GradCtx()
         c.v = pa.v
         c.v_ext = pa.v_ext
@@ -153,8 +141,7 @@ def gradients_start(cfg: PassConfig):
         c.update_shift = update_shift
         a = GradAcc()
         a.ui = pa.v[i]
-        a.rpi = rpi
-        a.W_ref = W_ref
+        a.rpi = pa.rhop[i]
         a.ci = int(0)
         if wp.static(MULTI):
             a.ci = pa.phase[i]

@@ -24,9 +24,8 @@ class PassConfig:
     smagorinsky: bool = True  # mu^T term
     sgs_sigma: bool = False  # mu^T from Nicoud's sigma model (sgs_rate) instead of Smagorinsky's ||D||
     tensile_switch: bool = True  # p_j + |p_i| (else p_j + p_i)
-    surface_pressure: int = 1  # in the free-surface band (lambda_i < lambda_candidate): 0 switch as in the
-    # interior (the paper), 1 plus form p_j + p_i (Sun 2018, docs/model.md#surface-band), 2 switch with p_i clamped at
-    # >= 0: p_j + max(p_i, 0)
+    surface_plus: bool = True  # in the free-surface band the plus form p_j + p_i (Sun 2018, decision 003), else the
+    # switch as in the interior (the paper)
     surface_band_detected: bool = False  # the band is Marrone's detected surface + vicinity + splash particles
     # (Sun 2018's free-surface region) where the detection runs (pst and free_surface), else lambda_i < lambda_cand
     pst: bool = True  # Sun 2019 shifting velocity
@@ -36,15 +35,11 @@ class PassConfig:
     shifting_m3: bool = False  # M3 = -rho u div(du)
     renormalise_gradients: bool = True  # L_i in grad u (docs/model.md#operators)
     viscous_morris: bool = False  # Morris 1997 Laplacian instead of eq. (4)
-    shift_walls_in_sum: bool = False  # wall particles in the PST sum (else fluid only + wall projection)
-    shifting_terms_difference: bool = False  # C2/M2 in difference form (else the paper's sum form)
     surface_shift_zero: bool = True  # du = 0 for surface and vicinity particles (else projected)
-    pst_local_spacing: bool = False  # W(dr) of the tensile correction from the particle's own volume
     multiphase: bool = False  # phase-restricted sums, per-phase EOS, interface force (docs/model.md#sums)
     interface_pressure_weighted: bool = False  # cross-phase pairs: density-weighted p (else the switch, as the paper)
     interface_pressure_impedance: bool = False  # cross-phase pairs: impedance-weighted p* and C1 weight (docs/multiphase-step.md)
     switch_further_phases: bool = True  # the tensile switch also in phases >= 1 (else they take the plain sum)
-    interface_repulsion_weighted: bool = False  # eq. (6) with density-weighted |p| (else the paper's |p_i| + |p_j|)
     store_renormalisation: bool = False  # write L_i out (diagnostics and tests; 36 B per particle)
     surface_scatter: bool = True  # performance only: vicinity marked by the surface particles (see Performance)
     open_boundaries: bool = False  # inlet/outlet buffer particles act as fluid neighbours (docs/open-boundaries.md)

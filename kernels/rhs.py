@@ -23,14 +23,12 @@ from .terms import (
     classical_delta_diffusion,
     continuity_advection,
     continuity_shifting_flux,
-    continuity_shifting_flux_difference,
     delta_les_diffusion,
     density_weighted_pressure_sum,
     harmonic_mean,
     impedance_pressure_sum,
     impedance_velocity_weight,
     interface_repulsion,
-    interface_repulsion_weighted,
     les_delta_coefficient,
     les_density_viscosity,
     molteni_density_difference,
@@ -40,7 +38,6 @@ from .terms import (
     renormalised_density_difference,
     shifting_momentum_divergence,
     shifting_momentum_flux,
-    shifting_momentum_flux_difference,
     smagorinsky_viscosity,
     tensile_switch_pressure,
     viscous_morris,
@@ -78,8 +75,7 @@ class RhsAcc:
     rho_i: float
     mu_i: float
     pi: float
-    p_own: float  # p_i as it enters F^p_ij
-    use_switch: int
+    use_switch: int  # F^p_ij = p_j + |p_i| (else p_j + p_i)
     dui: wp.vec3
     gri: wp.vec3
     nu_d_i: float
@@ -94,12 +90,10 @@ def advection_terms(cfg: PassConfig):
     """C1 (cross-phase pairs impedance-weighted), C2, M2, M3 and the interface repulsion F^int of one pair."""
     PST = cfg.pst
     SHIFT_TERMS = cfg.shifting_terms and cfg.pst
-    SHIFT_DIFF = cfg.shifting_terms_difference
     C2 = cfg.shifting_c2
     M3 = cfg.shifting_m3 and cfg.pst
     MULTI = cfg.multiphase
     IMPEDANCE = cfg.interface_pressure_impedance and cfg.multiphase
-    WEIGHTED_REPULSION = cfg.interface_repulsion_weighted
 
     @wp.func(inline=True)
     def terms(c: RhsCtx, a: RhsAcc, prm: SPHParams, j: int, fluid_j: bool, same: bool, rho_j: float, z_i: float,
@@ -127,23 +121,15 @@ def advection_terms(cfg: PassConfig):
         # pair with the wall part of C1 (docs/model.md#sums, as TrixiParticles does)
         if wp.static(SHIFT_TERMS):
             if same:  # C2 and M2 run over the own phase (and walls) only
-                if wp.static(SHIFT_DIFF):
-                    if wp.static(C2):
-                        a.drho += continuity_shifting_flux_difference(rho_i, dui, rho_j, duj, gW, V_j)
-                    a.force += shifting_momentum_flux_difference(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
-                else:
-                    if wp.static(C2):
-                        a.drho += continuity_shifting_flux(rho_i, dui, rho_j, duj, gW, V_j)
-                    a.force += shifting_momentum_flux(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
+                if wp.static(C2):
+                    a.drho += continuity_shifting_flux(rho_i, dui, rho_j, duj, gW, V_j)
+                a.force += shifting_momentum_flux(rho_i, ui, dui, rho_j, uj, duj, gW, V_j)
         if wp.static(M3):
             if same:
                 a.force += shifting_momentum_divergence(rho_i, ui, duj - dui, gW, V_j)
         if wp.static(MULTI):
             if not same:  # eq. (6): repulsion between the phases (docs/model.md#multiphase)
-                if wp.static(WEIGHTED_REPULSION):
-                    a.force += interface_repulsion_weighted(prm.eps_int, rho_i, a.pi, rho_j, c.p[j], gW, V_j)
-                else:
-                    a.force += interface_repulsion(prm.eps_int, a.pi, c.p[j], gW, V_j)
+                a.force += interface_repulsion(prm.eps_int, a.pi, c.p[j], gW, V_j)
         return a
 
     return terms
@@ -189,12 +175,12 @@ def pressure_term(cfg: PassConfig):
             cross = not same
         if cross:
             if wp.static(IMPEDANCE):  # 2 p*, adjoint to the C1 weights
-                F_ij = impedance_pressure_sum(z_i, z_j, a.p_own, c.p[j])
+                F_ij = impedance_pressure_sum(z_i, z_j, pi, c.p[j])
                 if a.use_switch != 0:
                     # the switch as within the phase: p_j + |p_i| = (p_j + p_i) + (|p_i| - p_i), the same
                     # constant added to every pair of i (so zeroth-order consistent); |p_i| inside 2 p* instead
                     # pushed an air particle off the water by ~|p_a| and blew the two-layer tank up in 24 steps
-                    F_ij += wp.abs(a.p_own) - a.p_own
+                    F_ij += wp.abs(pi) - pi
                 a.force += pressure_force(F_ij, gW, V_j)
             else:  # Hu & Adams 2006 density-weighted pressure
                 a.force += pressure_force(density_weighted_pressure_sum(a.rho_i, pi, rho_j, c.p[j]), gW, V_j)
@@ -213,9 +199,9 @@ def pressure_term(cfg: PassConfig):
             if wp.static(SWITCH) and not fluid_j and not light_wall:
                 a.force += pressure_force(wall_pressure_sum(pi, pj), gW, V_j)
             elif a.use_switch != 0:
-                a.force += pressure_force(tensile_switch_pressure(a.p_own, pj), gW, V_j)
+                a.force += pressure_force(tensile_switch_pressure(pi, pj), gW, V_j)
             else:
-                a.force += pressure_force(plain_pressure_sum(a.p_own, pj), gW, V_j)
+                a.force += pressure_force(plain_pressure_sum(pi, pj), gW, V_j)
         return a
 
     return term
@@ -316,7 +302,7 @@ def rhs_start(cfg: PassConfig):
     NEED_GRAD_RHO = cfg.needs_grad_rho
     NEED_D = cfg.needs_strain_rate
     SWITCH = cfg.tensile_switch
-    SURF_MODE = cfg.surface_pressure if cfg.tensile_switch else 0
+    SURF_PLUS = cfg.surface_plus and cfg.tensile_switch
     SURF_BAND_FS = cfg.surface_band_detected and cfg.detection
     PLAIN_FURTHER = cfg.multiphase and cfg.tensile_switch and not cfg.switch_further_phases
 
@@ -354,8 +340,7 @@ def rhs_start(cfg: PassConfig):
         if wp.static(PLAIN_FURTHER):
             if a.ci != 0:
                 a.use_switch = 0  # air at p ~ 0 under p_j + |p_i| gets ~|p|/(rho_a h) of one-sided kicks
-        a.p_own = a.pi  # p_i as it enters F^p_ij
-        if wp.static(SURF_MODE != 0):
+        if wp.static(SURF_PLUS):
             in_band = bool(False)
             if wp.static(SURF_BAND_FS):
                 # free-surface band (docs/model.md#surface-band): detected surface, vicinity or splash
@@ -363,10 +348,7 @@ def rhs_start(cfg: PassConfig):
             else:
                 in_band = g.lam[i] < prm.lam_cand  # free-surface band: lambda_i < lambda_candidate
             if in_band:
-                if wp.static(SURF_MODE == 1):
-                    a.use_switch = 0  # plus form
-                else:
-                    a.p_own = wp.max(a.pi, 0.0)  # a surface particle's suction neither pulls nor pushes its neighbours
+                a.use_switch = 0  # plus form (docs/decisions/003-surface-pressure-plus.md)
         a.drho = float(0.0)
         a.dens_diff = float(0.0)
         a.force = wp.vec3(0.0)

@@ -24,16 +24,6 @@ def continuity_shifting_flux(rho_i: float, du_i: wp.vec3, rho_j: float, du_j: wp
 
 
 @wp.func
-def continuity_shifting_flux_difference(
-    rho_i: float, du_i: wp.vec3, rho_j: float, du_j: wp.vec3, gW: wp.vec3, V_j: float
-):
-    # C2, difference form: (rho_j du_j - rho_i du_i) . grad_i W_ij V_j.  With C1's du part the pair then sums to
-    # (rho_j - rho_i) du_j . gW V_j ~ du . grad rho, which vanishes for uniform rho also where the support is
-    # truncated (free surface); the sum form leaves 2 rho_i du_i . sum_j gW V_j there
-    return wp.dot(du_j * rho_j - du_i * rho_i, gW) * V_j
-
-
-@wp.func
 def renormalised_density_difference(
     drho_ji: float, grad_rho_i: wp.vec3, grad_rho_j: wp.vec3, x_ji: wp.vec3, r2: float, kappa: float
 ):
@@ -129,14 +119,6 @@ def interface_repulsion(eps: float, p_i: float, p_j: float, gW: wp.vec3, V_j: fl
 
 
 @wp.func
-def interface_repulsion_weighted(eps: float, rho_i: float, p_i: float, rho_j: float, p_j: float, gW: wp.vec3,
-                                 V_j: float):
-    # eq. (6) with |p| density-weighted like the cross-phase pressure: -eps 2 (rho_j |p_i| + rho_i |p_j|)/(rho_i +
-    # rho_j) grad_i W_ij V_j, so the light phase is not pushed by the heavy phase's pressure over the kernel
-    return gW * (-eps * 2.0 * (rho_j * wp.abs(p_i) + rho_i * wp.abs(p_j)) / (rho_i + rho_j) * V_j)
-
-
-@wp.func
 def pressure_force(F_ij: float, gW: wp.vec3, V_j: float):
     # M1: -F^p_ij grad_i W_ij V_j   (force per unit volume; divide by rho_i)
     return gW * (-F_ij * V_j)
@@ -165,15 +147,6 @@ def shifting_momentum_flux(
 ):
     # M2 = div(rho u (x) du): [rho_j u_j (du_j . gW) + rho_i u_i (du_i . gW)] V_j
     return (u_j * (rho_j * wp.dot(du_j, gW)) + u_i * (rho_i * wp.dot(du_i, gW))) * V_j
-
-
-@wp.func
-def shifting_momentum_flux_difference(
-    rho_i: float, u_i: wp.vec3, du_i: wp.vec3, rho_j: float, u_j: wp.vec3, du_j: wp.vec3, gW: wp.vec3, V_j: float
-):
-    # M2, difference form: [rho_j u_j (du_j . gW) - rho_i u_i (du_i . gW)] V_j; M2 + M3 then vanish for a uniform
-    # flow also at a free surface (the sum form leaves 2 rho_i u_i (du_i . sum_j gW V_j), a self-acceleration)
-    return (u_j * (rho_j * wp.dot(du_j, gW)) - u_i * (rho_i * wp.dot(du_i, gW))) * V_j
 
 
 @wp.func

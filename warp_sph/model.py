@@ -29,6 +29,10 @@ H_FACTOR_MIN = 1.0  # h >= dx: below it the Wendland C2 support (2h) holds too f
 
 
 MAX_PHASES = 4
+# options removed because no measurement kept them (docs/model.md#removed), with the behaviour the model keeps: a
+# stored model (a snapshot's) that set one otherwise is refused, not run as another model
+REMOVED_FIELDS = {"pst_spacing": "initial", "shifting_terms_form": "sum", "shifting_walls_in_sum": True,
+                  "interface_repulsion": "seed"}
 C0_AIR_FACTOR = 4.3  # default c0 of a further phase = 4.3 c0 of phase 0 (docs/model.md#sound-speed)
 
 
@@ -110,9 +114,7 @@ class Model:
     # docs/decisions/003-surface-pressure-plus.md:
     #   "switch": p_j + |p_i| as in the interior (the seed) - a surface particle whose pressure turns negative is
     #             pushed out by its neighbours, a runaway measured on the 2D dam break and the rotating patch;
-    #   "plus":   p_j + p_i (Sun 2018);
-    #   "clamp":  p_j + max(p_i, 0) - neither; but the 2D dam-break front (H/dx = 40) ran 0.31 a outside the
-    #             experiments' band against 0.24 a with "plus", so "plus" is the default.
+    #   "plus":   p_j + p_i (Sun 2018), the default.
     surface_pressure: str = "plus"
     # which particles form that band: "lambda" = lambda_i < lambda_candidate; "detected" = the particles Marrone's
     # detection classes as surface, vicinity (within one support of a surface particle) or splash - Sun 2018's
@@ -128,10 +130,7 @@ class Model:
     shifting_every_stage: bool = True
     U_max: float | None = None  # reference maximum speed for the PST; scenes set it
     R_pst: float = 0.2
-    n_pst: float = 4.0
-    # dr in the correction term R (W_ij / W(dr))^n: "initial" (the lattice spacing, Sun 2019) or "local"
-    # (V_i^(1/n), so that the compression of a hydrostatic column does not drive a shift)
-    pst_spacing: str = "initial"
+    n_pst: float = 4.0  # dr in the correction term R (W_ij / W(dr))^n is the lattice spacing (Sun 2019)
     free_surface: bool = True  # Marrone detection + projection of du (off for fully periodic or enclosed flows)
     # surface and vicinity particles (docs/model.md#shifting-near-surface): "zero" = no shifting within one support of
     # the free surface (TrixiParticles' open-boundary variant) or "project" = Sun 2017/2019 projection.  "zero" by
@@ -151,14 +150,6 @@ class Model:
     # Taylor-Green worse (1.6%).  shifting_c2=False keeps M2 without C2.
     shifting_terms: bool = False
     shifting_c2: bool = True
-    # "sum": the seed's (rho_j du_j + rho_i du_i) and (rho_j u_j (x) du_j + rho_i u_i (x) du_i) forms;
-    # "difference": the same with a minus sign, which vanishes for uniform fields where the support is truncated
-    # (free surface).  Measured: no change on the rotating patch, dam-break front 0.2 a further ahead at T = 3
-    shifting_terms_form: str = "sum"
-    # wall particles in the PST sum (docs/decisions/007-walls-in-the-shifting-sum.md).  Off (fluid only + wall
-    # projection) was measured worse in the hydrostatic tank: a downward shift along the side walls, a particle
-    # through the bottom
-    shifting_walls_in_sum: bool = True
     # M3 = -rho u div(du), the other half of M2's quasi-Lagrangian pair (docs/model.md#shifting-terms).  Off by
     # measurement (docs/decisions/019-m3-off-with-m2.md): alone it rescales u by -div(du) dt, an energy source (3D
     # Taylor-Green 24^3 LES off: E_k rises from t = 0.25 to 0.75; the H_J/dx = 20 jet: 8.9 m/s at 1.0 s against the
@@ -191,12 +182,10 @@ class Model:
     interface_epsilon: float = 0.05
     # pressure force of a pair across the phase interface: "switch" = p_j + |p_i| as within a phase (the seed's sum
     # over all); "weighted" = Hu & Adams 2006 density-weighted pressure 2 (rho_j p_i + rho_i p_j)/(rho_i + rho_j).
-    # eq. (6) magnitude: "seed" = eps (|p_i| + |p_j|); "weighted" = eps 2 (rho_j |p_i| + rho_i |p_j|)/(rho_i + rho_j).
-    # Default the seed's pair by measurement (two-layer tank H/dx = 20, docs/decisions/014-cross-phase-pair-form.md):
-    # switch + seed holds the interface flat within 0.1 dx to t sqrt(g/H) = 10; weighted + weighted lets it grow
-    # (4 dx by t sqrt(g/H) = 1.4); switch + weighted and switch with eps = 0 blow up within 0.03 s
+    # eq. (6) is eps (|p_i| + |p_j|).  Default the seed's pair by measurement (two-layer tank H/dx = 20,
+    # docs/decisions/014-cross-phase-pair-form.md): switch holds the interface flat within 0.1 dx to t sqrt(g/H) = 10;
+    # weighted pressure with a weighted eq. (6) let it grow (4 dx by t sqrt(g/H) = 1.4); eps = 0 blew up within 0.03 s
     interface_pressure: str = "switch"
-    interface_repulsion: str = "seed"
     # "impedance" (docs/multiphase-step.md): a cross-phase pair takes F^p = 2 p* = 2 (z_j p_i + z_i p_j) /
     # (z_i + z_j) and C1 weighted by 2 z_j / (z_i + z_j) (z = rho0 c0 of the phase): the acoustic interface state
     # without its dissipation (Rezavand, Zhang & Hu 2020; SPHinXsys NoRiemannSolver), energy-consistent.
@@ -253,19 +242,15 @@ class Model:
             raise ConfigError(f"Model.density_diffusion must be one of {DENSITY_DIFFUSION}, got {self.density_diffusion!r}")
         if self.shifting not in SHIFTING:
             raise ConfigError(f"Model.shifting must be one of {SHIFTING}, got {self.shifting!r}")
-        if self.pst_spacing not in ("initial", "local"):
-            raise ConfigError(f"Model.pst_spacing must be 'initial' or 'local', got {self.pst_spacing!r}")
         if self.shifting_surface not in ("project", "zero"):
             raise ConfigError(f"Model.shifting_surface must be 'project' or 'zero', got {self.shifting_surface!r}")
-        if self.shifting_terms_form not in ("sum", "difference"):
-            raise ConfigError(f"Model.shifting_terms_form must be 'sum' or 'difference', got {self.shifting_terms_form!r}")
         if self.surface_band not in ("auto", "lambda", "detected"):
             raise ConfigError(f"Model.surface_band must be 'auto', 'lambda' or 'detected', got {self.surface_band!r}")
         if self.surface_band == "detected" and (self.shifting == "none" or not self.free_surface):
             raise ConfigError("Model.surface_band='detected' needs the free-surface detection: shifting on and "
                               "free_surface=True (or use surface_band='lambda' or 'auto')")
-        if self.surface_pressure not in ("switch", "plus", "clamp"):
-            raise ConfigError(f"Model.surface_pressure must be 'switch', 'plus' or 'clamp', got {self.surface_pressure!r}")
+        if self.surface_pressure not in ("switch", "plus"):
+            raise ConfigError(f"Model.surface_pressure must be 'switch' or 'plus', got {self.surface_pressure!r}")
         if self.viscous_operator not in VISCOUS_OPERATORS:
             raise ConfigError(f"Model.viscous_operator must be one of {VISCOUS_OPERATORS}, got {self.viscous_operator!r}")
         if self.integrator not in INTEGRATORS:
@@ -295,8 +280,6 @@ class Model:
                               f"{self.tensile_switch_phases!r}")
         if self.two_phase_dt not in ("auto", "pair", "acoustic"):
             raise ConfigError(f"Model.two_phase_dt must be 'auto', 'pair' or 'acoustic', got {self.two_phase_dt!r}")
-        if self.interface_repulsion not in ("weighted", "seed"):
-            raise ConfigError(f"Model.interface_repulsion must be 'weighted' or 'seed', got {self.interface_repulsion!r}")
         if not (0.0 <= self.lambda_splash <= 1.0):  # lambda <= 1 (1.001 with round-off): above 1, all is splash
             raise ConfigError(f"Model.lambda_splash must be in [0, 1] (a threshold on lambda, which is at most 1), "
                               f"got {self.lambda_splash!r}")
@@ -363,6 +346,11 @@ class Model:
             d["rho_ratio_bounds"] = tuple(d["rho_ratio_bounds"])
         if "phases" in d:
             d["phases"] = tuple(Phase(**ph) for ph in d["phases"])
+        gone = {k: d[k] for k, kept in REMOVED_FIELDS.items() if k in d and d[k] != kept}
+        if gone:
+            raise ConfigError(f"the stored model sets {gone}: option(s) removed from warp_sph.Model, which keeps "
+                              f"{ {k: REMOVED_FIELDS[k] for k in gone} } (docs/model.md#removed); run it with the "
+                              "version that wrote it")
         known = set(Model.field_names())
         return Model(**{k: v for k, v in d.items() if k in known})
 

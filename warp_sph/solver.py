@@ -56,7 +56,7 @@ def pass_config(pset) -> PassConfig:
         smagorinsky=m.sgs_constant() > 0.0,
         sgs_sigma=m.sgs_model == "sigma",
         tensile_switch=m.tensile_switch,
-        surface_pressure={"switch": 0, "plus": 1, "clamp": 2}[m.surface_pressure],
+        surface_plus=m.surface_pressure == "plus",
         surface_band_detected=m.surface_band != "lambda",  # "auto" falls back where no detection runs (kernels/rhs.py)
         pst=m.shifting != "none",
         free_surface=m.free_surface,
@@ -65,16 +65,12 @@ def pass_config(pset) -> PassConfig:
         shifting_m3=m.shifting_m3,
         renormalise_gradients=m.renormalise_velocity_gradient,
         viscous_morris=m.viscous_operator == "morris",
-        shift_walls_in_sum=m.shifting_walls_in_sum,
-        shifting_terms_difference=m.shifting_terms_form == "difference",
         surface_shift_zero=m.shifting_surface == "zero",
         multiphase=m.n_phases > 1,
-        pst_local_spacing=m.pst_spacing == "local",
         interface_pressure_weighted=m.interface_pressure == "weighted",
         interface_pressure_impedance=m.interface_pressure == "impedance",
         switch_further_phases=switch_further_phases(m),
         open_boundaries=bool(pset.open_boundaries),
-        interface_repulsion_weighted=m.interface_repulsion == "weighted",
     )
 
 

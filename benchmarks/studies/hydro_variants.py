@@ -1,6 +1,9 @@
 """Hydrostatic tank (docs/validation.md#hydrostatic) at H/dx = 40 to t sqrt(g/H) = 100 for several PST variants: which
 term drives the slow drift measured with the PST on.   python benchmarks/studies/hydro_variants.py --device cuda
-[--json out.json]"""
+[--json out.json]
+
+Two variants measured with it on 2026-12-13 (docs/model.md#shifting, #shifting-terms) were removed from the model
+since: the local PST spacing and the difference form of C2/M2 (docs/model.md#removed)."""
 import argparse
 import json
 
@@ -8,9 +11,7 @@ from warp_sph import validation as V
 
 VARIANTS = {
     "defaults": {},
-    "pst_spacing_local": {"pst_spacing": "local"},
     "no_C2_M2": {"shifting_terms": False},
-    "C2_M2_difference": {"shifting_terms_form": "difference"},
     "no_M3": {"shifting_m3": False},
     "pst_off": {"shifting": "none"},
 }
