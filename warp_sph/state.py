@@ -72,8 +72,15 @@ class ParticleState:
     def arrays(self) -> Particles:
         """The per-particle arrays as the struct the pass launchers take (kernels/fields.py)."""
         pa = Particles()
-        for name in ("x", "v", "v_ext", "rhop", "mass", "p", "kind", "phase", "wall_mirror"):
-            setattr(pa, name, getattr(self, name))
+        pa.x = self.x
+        pa.v = self.v
+        pa.v_ext = self.v_ext
+        pa.rhop = self.rhop
+        pa.mass = self.mass
+        pa.p = self.p
+        pa.kind = self.kind
+        pa.phase = self.phase
+        pa.wall_mirror = self.wall_mirror
         return pa
 
 
@@ -126,7 +133,15 @@ class Scratch:
     def gradients(self) -> Gradients:
         """The fields of the gradients pass as the struct the pass launchers take (kernels/fields.py)."""
         g = Gradients()
-        for name in ("lam", "nrm", "nrm_raw", "L", "grad_rho", "norm_D", "sgs_rate", "du", "wall_dir", "other_dir",
-                     "nneigh"):
-            setattr(g, name, getattr(self, name))
+        g.lam = self.lam
+        g.nrm = self.nrm
+        g.nrm_raw = self.nrm_raw
+        g.L = self.L
+        g.grad_rho = self.grad_rho
+        g.norm_D = self.norm_D
+        g.sgs_rate = self.sgs_rate
+        g.du = self.du
+        g.wall_dir = self.wall_dir
+        g.other_dir = self.other_dir
+        g.nneigh = self.nneigh
         return g
