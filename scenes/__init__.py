@@ -1,5 +1,8 @@
 """Scene registry.  Each scene module defines ``build(resolution=None, **params) -> warp_sph.Scene`` and the module
-attributes DESCRIPTION, DEFAULT_RESOLUTION, T_END (default end time), OUTPUT_EVERY, and PARAMS (its parameters)."""
+attributes DESCRIPTION, DEFAULT_RESOLUTION, T_END (default end time), OUTPUT_EVERY, and PARAMS (its parameters).
+
+A layer above the core: the scenes use the public API only (the `warp_sph` facade), and the core never imports them;
+the CLI and the validation cases look them up here by name (``from warp_sph import scenes; scenes.load(name)``)."""
 from __future__ import annotations
 
 import importlib
@@ -7,8 +10,8 @@ import inspect
 import json
 import math
 
+import warp_sph as ws
 from warp_sph.errors import ConfigError
-from warp_sph.model import Model
 
 _SCENES = ["hydrostatic_2d", "taylor_green_2d", "dam_break_2d", "rotating_patch_2d", "poiseuille_2d", "dam_break_3d",
            "two_layer_hydrostatic_2d", "rayleigh_taylor_2d", "bubble_rise_2d", "dam_break_3d_two_phase", "channel_2d",
@@ -73,7 +76,7 @@ def load(name, resolution=None, model=None, **params):
                                    or not math.isfinite(resolution) or resolution <= 0):
         raise ConfigError(f"resolution must be a positive number, got {resolution!r}")
     if model is not None:
-        Model.check_changes(model, f"scene {name!r}: model")
+        ws.Model.check_changes(model, f"scene {name!r}: model")
     _check_positive(name, params)
     _check_vectors(name, params, sig)
     where = f"scene {name!r} at resolution {resolution if resolution is not None else mod.DEFAULT_RESOLUTION}"

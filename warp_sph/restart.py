@@ -17,6 +17,7 @@ from .errors import ConfigError
 from .io.hdf5 import read_restart
 from .io.run_dir import snapshot_files as run_snapshot_files
 from .model import Model
+from .run_rules import API, check_same_arguments, check_same_model, check_same_scene_name
 from .snapshot import particleset_from_snapshot
 
 OB_TOTALS = ("mass_in_total", "mass_out_total", "mass_back_total", "mass_deleted_total")
@@ -38,8 +39,9 @@ class RestartPoint:
     scene_arguments: dict | None = None
 
 
-def load_restart(restart, built, scene, scene_arguments, resume, restart_model, out_dir) -> RestartPoint:
-    """The RestartPoint of `restart` (a snapshot file), or of a new run (the built ParticleSet) where it is None."""
+def load_restart(restart, built, scene, scene_arguments, resume, restart_model, out_dir, names=API) -> RestartPoint:
+    """The RestartPoint of `restart` (a snapshot file), or of a new run (the built ParticleSet) where it is None.
+    names: how the messages spell the options (run_rules.OptionNames)."""
     if restart is None:
         if restart_model:
             raise ConfigError("restart_model changes the model stored in a restart snapshot; it needs restart=SNAP.h5 "
@@ -48,7 +50,7 @@ def load_restart(restart, built, scene, scene_arguments, resume, restart_model, 
     snap = read_restart(restart)  # a corrupt file (checksums, non-finite values) is refused, naming it
     pset = particleset_from_snapshot(snap, restart)
     if scene is not None:  # the scene supplies metrics and open-boundary geometry: it must be the same
-        _check_same_scene(restart, snap, pset, built, scene_arguments, compare_model=bool(resume))
+        _check_same_scene(restart, snap, pset, built, scene_arguments, bool(resume), names)
     pset.wall_mirror = _wall_mirror(pset, built)
     if restart_model:
         pset.model = _changed_model(pset.model, restart_model)
@@ -77,39 +79,25 @@ def _changed_model(model, changes):
     return dataclasses.replace(model, **changes)
 
 
-def _check_same_scene(path, snap, pset, built, scene_args, compare_model):
+def _check_same_scene(path, snap, pset, built, scene_args, compare_model, names):
     """A restart (or resume) continues the particles of `path` in a scene built anew, which supplies the metrics and
-    the open-boundary geometry: a ConfigError naming what differs between the two (scene, dx, the scene parameters
-    recorded in the snapshot and, for a resume, which must go on as the same run, the model and wall count)."""
-    what = "resume" if compare_model else "restart"
-    if pset.name != built.name:
-        raise ConfigError(f"{what} {path}: the snapshot is of scene {pset.name!r}, not {built.name!r}")
+    the open-boundary geometry: a ConfigError naming what differs between the two (scene, dx, the scene arguments
+    recorded in the snapshot and, for a resume, which must go on as the same run, the model and wall count).  The
+    comparisons of the arguments and the model are run_rules' (the CLI's checks of a resume's options are too)."""
+    where = f"{'resume' if compare_model else 'restart'} {path}"
+    check_same_scene_name(where, pset.name, built.name)
     if abs(pset.dx - built.dx) > 1e-9 * built.dx:
         raise ConfigError(
-            f"{what} {path}: the snapshot has dx={pset.dx:.6g} m but scene {built.name!r} has "
+            f"{where}: the snapshot has dx={pset.dx:.6g} m but scene {built.name!r} has "
             f"dx={built.dx:.6g} m; build the scene at the resolution of the original run (its metrics "
             "and geometry depend on it)")
     recorded = json.loads(snap["scene_arguments"]) if "scene_arguments" in snap else None
     if recorded is not None and scene_args is not None:
-        if recorded.get("resolution") != scene_args.get("resolution"):
-            raise ConfigError(f"{what} {path}: the run has resolution {recorded.get('resolution')!r}, the scene now "
-                              f"{scene_args.get('resolution')!r}")
-        old, new = recorded.get("parameters", {}), scene_args.get("parameters", {})
-        for k in sorted(set(old) | set(new)):
-            if old.get(k) != new.get(k):
-                raise ConfigError(
-                    f"{what} {path}: scene parameter {k}={new.get(k)!r} differs from the run's {k}={old.get(k)!r} "
-                    f"(recorded in the snapshot); a {what} continues the snapshot's particles, built with the run's "
-                    "parameters: it cannot change them")
+        check_same_arguments(where, recorded, scene_args, names)
     if compare_model:
-        old, new = json.loads(json.dumps(snap["model"])), json.loads(json.dumps(built.model.to_dict()))
-        for k in sorted(set(old) | set(new)):
-            if old.get(k) != new.get(k):
-                raise ConfigError(f"resume {path}: Model field {k}={new.get(k)!r} differs from the run's "
-                                  f"{k}={old.get(k)!r}; a resumed run keeps its model (start a new run, or --restart "
-                                  "from a snapshot with --set, to change it)")
+        check_same_model(where, json.loads(json.dumps(snap["model"])), built.model.to_dict(), names)
         if pset.dim != built.dim or int(snap.get("n_wall", built.n_wall)) != built.n_wall:
-            raise ConfigError(f"resume {path}: the run has {int(snap.get('n_wall', -1))} wall particles in "
+            raise ConfigError(f"{where}: the run has {int(snap.get('n_wall', -1))} wall particles in "
                               f"{pset.dim}D, the scene now {built.n_wall} in {built.dim}D: not the same geometry")
 
 

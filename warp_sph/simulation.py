@@ -4,17 +4,17 @@ What a run needs beside the loop lives in its own module, and Simulation only co
     device.py     the Warp device              restart.py   what a restart or resume continues from
     resolve.py    c0, dt limits of the model   run_guard.py backup, blow-up check and replay, last_good.h5
     snapshot.py   the snapshot's field table   sinks.py     where snapshots go (HDF5 + XDMF, metrics, callback)
-    summary.py    summary.json
+    summary.py    summary.json                 run_rules.py the rules of a run (folder options, resume, limits)
 The CLI attaches further sinks (the USD writer) with attach(); the MPI driver (parallel/driver.py) passes a
 collective guard."""
 from __future__ import annotations
 
 import json
 import math
-import numbers
 import os
 import sys
 import time as _time
+import warnings
 
 import numpy as np
 import warp as wp
@@ -22,6 +22,7 @@ import warp as wp
 from warp_sph.kernels.enums import Kind
 from warp_sph.kernels.integrate import TARGET_TOL
 
+from . import run_rules
 from .device import resolve_device
 from .errors import CapacityError, ConfigError, SimulationBlowUp
 from .io.atomic import ensure_dir, remove_stale_temporaries
@@ -43,14 +44,6 @@ from .summary import run_summary, write_summary_json
 def wall_clock() -> float:
     """Wall-clock seconds (monotonic): the run's timings and its wall limit (tests replace it by a fake clock)."""
     return _time.perf_counter()
-
-
-def _real_number(name, value) -> float:
-    """A real number of any type (int, float, numpy scalar) as a float; bools, strings and the rest are a ConfigError
-    naming the parameter."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise ConfigError(f"{name} must be a number, got {value!r} ({type(value).__name__})")
-    return float(value)
 
 
 def _positive_int(name, value):
@@ -78,7 +71,7 @@ class Simulation:
 
     def __init__(self, scene, device="cpu", out_dir=None, quiet=False, restart=None, check_every=20,
                  progress_interval=2.0, performance=None, capacity=None, restart_model=None, overwrite=False,
-                 resume=False, guard=None):
+                 resume=False, guard=None, option_names=None):
         """restart: a snapshot file to continue from.  The run then continues with the particles, time, step *and
         Model* stored in the snapshot (the scene only supplies what a snapshot does not hold: metrics, open-boundary
         geometry); restart_model, a dict of Model fields, changes that stored model (e.g. {"lambda_candidate": 0.9})
@@ -94,7 +87,11 @@ class Simulation:
         ConfigError naming it), and summary.json goes on covering the whole run.
 
         guard: a function (solver, device, check_every, model, dim, on_restore, save_last_good) -> run guard
-        (default RunGuard; the MPI driver passes its collective one)."""
+        (default RunGuard; the MPI driver passes its collective one).
+
+        option_names: how the messages of the run's rules spell its options (run_rules.OptionNames; default the
+        keywords of this API, the CLI passes its options).  The rules, the CLI's too: warp_sph/run_rules.py."""
+        self.option_names = option_names if option_names is not None else run_rules.API
         self.device = resolve_device(device)
         if isinstance(scene, Scene):
             self.scene = scene
@@ -139,23 +136,21 @@ class Simulation:
 
     def _setup(self, pset, out_dir, quiet, restart, check_every, progress_interval, performance, capacity,
                restart_model, overwrite, resume, make_guard):
+        names = self.option_names
+        run_rules.check_folder_options(out_dir, resume, restart, overwrite, names)
         if resume:
-            if out_dir is None:
-                raise ConfigError("resume=True continues the run in out_dir: give out_dir")
-            if restart is not None:
-                raise ConfigError("resume=True continues the run in out_dir from its latest snapshot or checkpoint; "
-                                  "it excludes restart=")
             if restart_model:
                 raise ConfigError("restart_model changes a restarted run's model; a resumed run keeps its own")
             restart = latest_restart_point(out_dir)  # None: nothing to resume, a new run
         elif out_dir is not None and restart is None:
-            check_out_dir(out_dir, overwrite=overwrite)
+            check_out_dir(out_dir, overwrite=overwrite, names=names.folder)
         elif out_dir is not None:  # a restart: into its snapshot's own folder, or one that holds no run
-            check_restart_folder(out_dir, restart, overwrite=overwrite)
+            check_restart_folder(out_dir, restart, overwrite=overwrite, names=names.folder)
         self.resumed_from = restart if resume else None
+        self.writes_snapshots = out_dir is not None
         scene_arguments = dict(self.scene.load_arguments) if self.scene is not None and \
             self.scene.load_arguments else None
-        point = load_restart(restart, pset, self.scene, scene_arguments, resume, restart_model, out_dir)
+        point = load_restart(restart, pset, self.scene, scene_arguments, resume, restart_model, out_dir, names)
         pset, t0, step0 = point.pset, point.t0, point.step0
         self._snapshot_base, self._recorded = point.snapshot_base, point.recorded
         self._scene_arguments = point.scene_arguments
@@ -267,21 +262,15 @@ class Simulation:
         past it, write the checkpoint out_dir/checkpoint.h5 (a restart file, not an output: the snapshot series
         stays that of an uninterrupted run) and return with status "wall_limit"; Simulation(scene,
         out_dir=..., resume=True).run(t_end, ...) continues it.  A resumed run whose t_end is reached returns at
-        once (nothing written)."""
-        t_end = _real_number("t_end", t_end)
-        if output_every is not None:
-            output_every = _real_number("output_every", output_every)
-            if not math.isfinite(output_every) or output_every <= 0:
-                raise ConfigError(f"output_every must be a positive number, got {output_every!r}")
-        if wall_limit is not None:
-            wall_limit = _real_number("wall_limit", wall_limit)
-            if not math.isfinite(wall_limit) or wall_limit < 0:
-                raise ConfigError(f"wall_limit must be a number of seconds >= 0, got {wall_limit!r}")
-        if self.resumed_from is not None and math.isfinite(t_end) and self.reached(t_end):
+        once (nothing written).  The rules it checks first (the end time, the output interval, the step and output
+        counts): plan(), warp_sph/run_rules.py."""
+        wall_limit = run_rules.check_wall_limit(wall_limit, self.option_names)
+        p = self.plan(t_end, output_every)
+        if p.finished:
             return self  # a finished run: nothing to do
-        if not math.isfinite(t_end) or t_end <= self._time:
-            raise ConfigError(f"t_end must be a number greater than the current time {self._time}, got {t_end!r}")
-        every = self._output_interval(t_end, output_every)
+        if p.warning and not self.quiet:
+            warnings.warn(p.warning, stacklevel=2)
+        t_end, every = p.t_end, p.every
         self._every, self._t_end, self.wall_limit = every, t_end, wall_limit
         # an output time counts as reached within 1e-6 dt (see _reached), so a run restarted from the snapshot of
         # output k must resume with output k+1 even if its time lies a little below k*every
@@ -318,21 +307,22 @@ class Simulation:
             os.remove(os.path.join(self.out_dir, CHECKPOINT))  # the run reached t_end: its restart file is stale
         return self
 
-    def _output_interval(self, t_end, output_every):
-        """The output interval: the one given, else the one of the run this continues, else one output at t_end.
-        A resumed run keeps its run's interval: its output series is that of an uninterrupted run."""
-        rec = self._recorded.get("output_every") if self.resumed_from is not None else None
-        if output_every is None:
-            return float(rec) if rec is not None else (t_end - self._time)
-        if rec is not None and abs(output_every - float(rec)) > 1e-12 * float(rec):
-            raise ConfigError(f"output_every={output_every:g} s differs from the resumed run's {float(rec):g} s: a "
-                              "resumed run keeps its output times (start a new run, or restart from a snapshot, to "
-                              "change them)")
-        return output_every
+    def plan(self, t_end, output_every=None) -> run_rules.RunPlan:
+        """What run(t_end, output_every) will do (run_rules.RunPlan: the end time, the output interval, the step and
+        output counts, whether a resumed run is finished), or the ConfigError run() would raise; nothing runs."""
+        return run_rules.plan(t_end, output_every, self.run_start(), self.option_names)
+
+    def run_start(self) -> run_rules.RunStart:
+        """Where a run() would start: what run_rules.plan checks it against."""
+        return run_rules.RunStart(
+            time=self._time, dt_last_nonzero=self._dt_last_nonzero, resumed=self.resumed_from is not None,
+            restarted=self.restarted_from is not None, recorded_every=self._recorded.get("output_every"),
+            out_dir=self.out_dir, dt_estimate=self.resolved.dt_estimate, particles=self.solver.n, dim=self.pset.dim,
+            open_boundaries=bool(self.solver.open), writes_files=self.writes_snapshots)
 
     def reached(self, t_end) -> bool:
         """Whether the simulated time has reached t_end [s] (to the tolerance of an output time)."""
-        return t_end - self._time <= max(TARGET_TOL * self._dt_last_nonzero, 1e-12 * abs(t_end))
+        return run_rules.reached(t_end, self._time, self._dt_last_nonzero)
 
     def _callback(self, callback):
         def call(snap):

@@ -10,6 +10,7 @@ Shapes are written with N (all particles, id order: fluid first, then walls, the
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -131,6 +132,13 @@ def check_fields(snap: dict):
                 raise ValueError(f"snapshot array {k!r} is not a field of warp_sph.snapshot.FIELDS")
             if v.dtype != np.dtype(spec.dtype):
                 raise ValueError(f"snapshot field {k!r} has dtype {v.dtype}, the table says {spec.dtype}")
+
+
+def bytes_per_particle(dim: int, open_boundaries: bool = False) -> int:
+    """Bytes of one particle's datasets in a snapshot a run writes (the FIELDS written by every run, and with open
+    boundaries theirs): what a run's output costs on disk, before HDF5's own overhead."""
+    written = ("run", "open") if open_boundaries else ("run",)
+    return sum(np.dtype(f.dtype).itemsize * math.prod(f.dims(1, dim)) for f in FIELDS if f.written_by in written)
 
 
 def per_particle(snap: dict) -> list:

@@ -1,6 +1,7 @@
 """Validation cases (docs/validation.md#cases): each runs a scene, compares with an analytic solution or published data
 and returns {"case", "passed", "metrics", "tolerances", "checks"}.  Used by `warp-sph validate`, the tests and the
-benchmarks.
+benchmarks.  A layer above the scenes: the cases load them by name from the registry (warp_sph.scenes), and nothing
+of the core imports this module (the CLI does, when asked to validate).
 
 `quick=True` runs a smaller / shorter version that fits the CPU CI budget; the full version is what the acceptance
 criteria name (run it on the GPU, or with --runslow on the CPU).
@@ -13,7 +14,7 @@ import time
 import numpy as np
 
 import warp_sph as ws
-from warp_sph import analysis
+from warp_sph import analysis, scenes
 from warp_sph.reference import DAM_BREAK_KO, DAM_BREAK_MM_225, DAM_BREAK_MM_1125, ghia_centrelines, ghia_v_at_odds
 
 CASES = ("hydrostatic", "taylor_green", "dam_break", "rotating_patch", "poiseuille", "rayleigh_taylor", "couette",
@@ -69,7 +70,7 @@ def hydrostatic(device="cpu", quick=False, model=None, resolution=None, t_nondim
     res = resolution or (20 if quick else 40)
     T = t_nondim or (20.0 if quick else 100.0)
     t0 = time.perf_counter()
-    scene = ws.scenes.load("hydrostatic_2d", resolution=res, model=model)
+    scene = scenes.load("hydrostatic_2d", resolution=res, model=model)
     H, g = scene.info["H"], scene.info["g"]
     tu = math.sqrt(H / g)
     sim = _run(scene, device, T * tu, 0.5 * tu)
@@ -105,7 +106,7 @@ def taylor_green(device="cpu", quick=False, model=None, resolution=None, t_end=1
     over = {} if les else {"density_diffusion": "classical", "C_S": 0.0}
     over.update(model or {})
     t0 = time.perf_counter()
-    scene = ws.scenes.load("taylor_green_2d", resolution=res, model=over)
+    scene = scenes.load("taylor_green_2d", resolution=res, model=over)
     sim = _run(scene, device, t_end, t_end / 4)
     last = sim.metrics_history[-1]
     lam_min = min(m["lambda_min"] for m in sim.metrics_history)
@@ -130,7 +131,7 @@ def dam_break(device="cpu", quick=False, model=None, resolution=None):
     particle spacing (dx/a), the resolution of the front measurement."""
     res = resolution or (20 if quick else 40)
     t0 = time.perf_counter()
-    scene = ws.scenes.load("dam_break_2d", resolution=res, model=model)
+    scene = scenes.load("dam_break_2d", resolution=res, model=model)
     ts = scene.info["T_scale"]
     sim = _run(scene, device, 3.0 / ts, 0.1 / ts)
     T = np.array([m["T"] for m in sim.metrics_history])
@@ -162,7 +163,7 @@ def rotating_patch(device="cpu", quick=False, model=None, resolution=None, t_end
     over = {"tensile_switch": False, "shifting": "none"} if plain else {}
     over.update(model or {})
     t0 = time.perf_counter()
-    scene = ws.scenes.load("rotating_patch_2d", resolution=res, model=over)
+    scene = scenes.load("rotating_patch_2d", resolution=res, model=over)
     sim = ws.Simulation(scene, device=device, quiet=True)
     blew = None
     try:
@@ -198,7 +199,7 @@ def _plate_flow(case, scene_name, error_key, scale_name, device, quick, model, r
     the centreline velocity at the end (steady, ~10 decay times of the slowest mode after L^2 / nu)."""
     res = resolution or (20 if quick else 40)
     t0 = time.perf_counter()
-    scene = ws.scenes.load(scene_name, resolution=res, model=model)
+    scene = scenes.load(scene_name, resolution=res, model=model)
     L, nu = scene.info["L"], scene.info["nu"]
     tend = t_end or 1.0 * L * L / nu
     sim = _run(scene, device, tend, tend / 20)
@@ -238,7 +239,7 @@ def standing_wave(device="cpu", quick=False, model=None, resolution=None, period
     dynamics, no spurious damping)."""
     res = resolution or (20 if quick else 40)
     t0 = time.perf_counter()
-    scene = ws.scenes.load("standing_wave_2d", resolution=res, model=model, **params)
+    scene = scenes.load("standing_wave_2d", resolution=res, model=model, **params)
     T, a = scene.info["period_theory"], scene.info["a"]
     sim = _run(scene, device, periods * T, T / 40)
     hist = sim.metrics_history
@@ -266,7 +267,7 @@ def elliptic_drop(device="cpu", quick=False, model=None, resolution=None, t_end=
     which does not vanish in this pure strain: 3.3% at R/20, 1.1% at R/40, 1.0% at R/20 with C_S = 0, measured)."""
     res = resolution or (20 if quick else 40)
     t0 = time.perf_counter()
-    scene = ws.scenes.load("elliptic_drop_2d", resolution=res, model=model)
+    scene = scenes.load("elliptic_drop_2d", resolution=res, model=model)
     sim = _run(scene, device, t_end, t_end / 19)
     hist = sim.metrics_history
     b_err = max(abs(m["b_error"]) for m in hist)
@@ -317,7 +318,7 @@ def lid_driven_cavity(device="cpu", quick=False, model=None, resolution=None, t_
     tend, u_tol, v_tol = t_end or tend_d, u_tol or u_d, v_tol or v_d
     over = {**({} if Re == 100.0 else {"C_S": 0.0}), **(model or {})}
     t0 = time.perf_counter()
-    scene = ws.scenes.load("lid_driven_cavity_2d", resolution=res, model=over, Re=Re)
+    scene = scenes.load("lid_driven_cavity_2d", resolution=res, model=over, Re=Re)
     U, L = scene.info["U"], scene.info["L"]
     pu, uref, pv, vref = ghia_centrelines(Re, L, U)
     odd = ghia_v_at_odds(Re)
@@ -357,7 +358,7 @@ def lid_driven_cavity(device="cpu", quick=False, model=None, resolution=None, t_
 def rayleigh_taylor_linear_scene(resolution=100, model=None, a0=0.005, conform=True, walls="periodic",
                                  pressure_datum="interface"):
     """The scene of the linear RT test (see rayleigh_taylor_linear)."""
-    return ws.scenes.load("rayleigh_taylor_2d", resolution=resolution, model=model, a0=a0, mode="cos",
+    return scenes.load("rayleigh_taylor_2d", resolution=resolution, model=model, a0=a0, mode="cos",
                           seed_velocity=True, conform=conform, walls=walls, pressure_datum=pressure_datum)
 
 

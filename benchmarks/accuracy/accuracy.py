@@ -32,6 +32,7 @@ import time
 import numpy as np
 
 import warp_sph as ws
+from warp_sph import scenes
 from warp_sph import validation as V
 from warp_sph.io.hdf5 import atomic_write_json
 from warp_sph.model import CFL_ACOUSTIC_MAX
@@ -112,7 +113,7 @@ def warm_up(case, variant, res, device):
     if case in SCENE_BUILDERS:
         scene = SCENE_BUILDERS[case](resolution=res, model=scene_model)
     else:
-        scene = ws.scenes.load(SCENES[case], resolution=res, model=scene_model)
+        scene = scenes.load(SCENES[case], resolution=res, model=scene_model)
     sim = ws.Simulation(scene, device=device, quiet=True)
     sim.advance(2)
     sim.snapshot()

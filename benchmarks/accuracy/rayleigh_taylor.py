@@ -16,7 +16,7 @@ import sys
 import numpy as np
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 from warp_sph import validation as V
 from warp_sph.io.hdf5 import atomic_write_json
 from warp_sph.model import model_settings
@@ -48,7 +48,7 @@ def interface_picture(x, heavy, L, dx, title, path, px_per_unit):
 
 
 def nonlinear(device, resolution, out, t_end=5.0, picture_times=(1.0, 3.0, 5.0), model=None):
-    scene = ws.scenes.load("rayleigh_taylor_2d", resolution=resolution, model=model, a0=0.15, mode="sin")
+    scene = scenes.load("rayleigh_taylor_2d", resolution=resolution, model=model, a0=0.15, mode="sin")
     L = scene.info["L"]
     tu = scene.info["time_unit"]
     sim = ws.Simulation(scene, device=device, quiet=True)

@@ -24,6 +24,7 @@ import time
 import numpy as np
 
 import warp_sph as ws
+from warp_sph import scenes
 from warp_sph.io.hdf5 import atomic_write_json
 
 COMMAND = "benchmarks/accuracy/tgv3d.py"
@@ -69,7 +70,7 @@ def run_one(n, les, device, t_end, output_every, on_partial=None, partial_every=
     the solver's order (E_k and the enstrophy are sums: the id reorder, seconds per output at 128^3, is not needed);
     on_partial(result so far) every `partial_every` outputs (a run cut short by a time limit keeps its history).
     run_wall_seconds counts the stepping only; wall_seconds includes the outputs."""
-    scene = ws.scenes.load("taylor_green_3d", resolution=n, model=LES[les])
+    scene = scenes.load("taylor_green_3d", resolution=n, model=LES[les])
     metrics, scene.metrics = scene.metrics, None  # the outputs are taken here, between runs without outputs
     sim = ws.Simulation(scene, device=device, quiet=True)
     t0 = time.perf_counter()

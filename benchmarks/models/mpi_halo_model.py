@@ -32,7 +32,6 @@ import time
 
 import numpy as np
 
-import warp_sph as ws
 from warp_sph import Kind
 from warp_sph.errors import ConfigError
 from warp_sph.kernels.enums import WALL_KINDS
@@ -123,7 +122,7 @@ def main(argv=None):
     for name in scenes:
         for res in args.resolutions or default_res.get(name, [20]):
             t0 = time.perf_counter()
-            pset = ws.scenes.load(name, resolution=res).build()
+            pset = scenes.load(name, resolution=res).build()
             n_wall = int(np.count_nonzero(np.isin(pset.kind, WALL_KINDS)))
             n_fluid = int(pset.n - n_wall)
             stages = len(RK_TABLES[pset.model.integrator][0])

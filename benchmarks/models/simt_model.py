@@ -19,6 +19,7 @@ import numpy as np
 import warp as wp
 
 import warp_sph as ws
+from warp_sph import scenes
 
 # forward-only kernels, as the package's own (a module option; wp.config is left alone)
 wp.set_module_options({"enable_backward": False})
@@ -48,7 +49,7 @@ def main(argv=None):
     ap.add_argument("--warp", type=int, default=32)
     ap.add_argument("--cell-factor", type=float, default=1.0)
     a = ap.parse_args(argv)
-    scene = ws.scenes.load("dam_break_3d", resolution=a.resolution)
+    scene = scenes.load("dam_break_3d", resolution=a.resolution)
     sim = ws.Simulation(scene, device="cpu", quiet=True, check_every=1,
                         performance=ws.Performance(reorder_every=1, grid_cell_factor=a.cell_factor))
     sim.advance(1)  # one step, then the reorder at the check

@@ -18,6 +18,7 @@ import time
 import warp as wp
 
 import warp_sph as ws
+from warp_sph import scenes
 from warp_sph.device import resolve_device
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -27,7 +28,7 @@ from bench_step import PATHS  # noqa: E402
 def run_path(a, dev, perf):
     """Build the scene, run check_every warm-up steps (compile, capture, first conversions), time a.steps steps."""
     t0 = time.perf_counter()
-    scene = ws.scenes.load("davinci_jet", resolution=a.resolution, phases=a.phases)
+    scene = scenes.load("davinci_jet", resolution=a.resolution, phases=a.phases)
     pset = scene.build()
     t_build = time.perf_counter() - t0
     mem0 = wp.get_mempool_used_mem_current(dev) if dev.is_cuda else 0

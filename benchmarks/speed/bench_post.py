@@ -22,6 +22,7 @@ import time
 import warp as wp
 
 import warp_sph as ws
+from warp_sph import scenes
 from warp_sph.device import resolve_device
 from warp_sph.post.diagnostics import particle_diagnostics
 from warp_sph.render.iso import snapshot_surfaces
@@ -56,12 +57,12 @@ def run(resolution, device="cpu", steps=20, q_iso=200.0, out=None):
     dev = resolve_device(device)
     out = out or tempfile.mkdtemp(prefix="bench_post_")
     # warm-up: compile the solver, diagnostics, sampling and marching-cubes kernels on a small scene
-    small = ws.Simulation(ws.scenes.load("dam_break_3d", resolution=6), device=device, quiet=True)
+    small = ws.Simulation(scenes.load("dam_break_3d", resolution=6), device=device, quiet=True)
     small.advance(1)
     w0 = UsdRunWriter(os.path.join(out, "warmup_usd"), 0.01, q_iso=q_iso, device=dev)
     post_frame(small, w0, q_iso, dev)
 
-    sim = ws.Simulation(ws.scenes.load("dam_break_3d", resolution=resolution), device=device, quiet=True,
+    sim = ws.Simulation(scenes.load("dam_break_3d", resolution=resolution), device=device, quiet=True,
                         check_every=max(steps, 1))
     sim.advance(3)  # first reorder, graph capture, warm caches
     t0 = _sync(dev)

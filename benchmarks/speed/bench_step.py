@@ -35,7 +35,7 @@ import numpy as np
 import warp as wp
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 from warp_sph.device import resolve_device
 
 # forward-only kernels, as the package's own (a module option; wp.config is left alone)
@@ -138,7 +138,7 @@ def array_bytes(solver):
 
 
 def build_pset(n_target, model=None, shuffle=False):
-    pset = ws.scenes.load("dam_break_3d", resolution=resolution_for(n_target), model=model).build()
+    pset = scenes.load("dam_break_3d", resolution=resolution_for(n_target), model=model).build()
     if shuffle:  # a well-mixed particle order, as after a long run, instead of the lattice order of a fresh scene
         order = np.random.default_rng(0).permutation(pset.n)
         for f in ("x", "v", "rhop", "mass", "kind", "phase", "wall_mirror"):

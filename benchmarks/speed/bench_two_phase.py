@@ -12,6 +12,7 @@ import time
 import warp as wp
 
 import warp_sph as ws
+from warp_sph import scenes
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--device", default="cuda")
@@ -21,7 +22,7 @@ ap.add_argument("--json", default=None)
 a = ap.parse_args()
 out = []
 for res in [int(r) for r in a.resolutions.split(",")]:
-    scene = ws.scenes.load("dam_break_3d_two_phase", resolution=res)
+    scene = scenes.load("dam_break_3d_two_phase", resolution=res)
     sim = ws.Simulation(scene, device=a.device, quiet=True)
     sim.snapshot()
     sim.advance(5)  # compile, graph capture, first reorder

@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 from warp_sph.model import model_settings
 from warp_sph.solver import make_params
 
@@ -33,7 +33,7 @@ def main(argv=None):
     ap.add_argument("--json", default=None)
     a = ap.parse_args(argv)
     over = model_settings(a.set)
-    scene = ws.scenes.load("davinci_jet", resolution=a.resolution, pool_length=a.pool_length,
+    scene = scenes.load("davinci_jet", resolution=a.resolution, pool_length=a.pool_length,
                            pool_width=a.pool_width, model=over)
     sim = ws.Simulation(scene, device=a.device, quiet=True, check_every=a.every)
     prm = make_params(sim.pset)

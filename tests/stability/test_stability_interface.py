@@ -9,10 +9,11 @@ eps 0.05 -> none, one air region at every output.  The R_b/dx = 6 version is the
 tests/unit/test_multiphase.py.
 """
 import warp_sph as ws
+from warp_sph import scenes
 
 
 def _bubble(device, eps, res=4, t_nondim=1.5, n_out=3):
-    scene = ws.scenes.load("bubble_rise_2d", resolution=res, model={"interface_epsilon": eps})
+    scene = scenes.load("bubble_rise_2d", resolution=res, model={"interface_epsilon": eps})
     tu = scene.info["time_unit"]
     sim = ws.Simulation(scene, device=device, quiet=True)
     hist = []

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 from warp_sph.analysis import distance_to_set, pressure_noise
 
 
@@ -51,7 +51,7 @@ def test_hydrostatic_pressure_noise(device):
     times = [k * tu for k in (1.0, 2.0, 5.0)]
     res = {}
     for dd in ("none", "les"):
-        res[dd] = _run(ws.scenes.load("hydrostatic_2d", resolution=16, model={"density_diffusion": dd}), device, times)
+        res[dd] = _run(scenes.load("hydrostatic_2d", resolution=16, model={"density_diffusion": dd}), device, times)
     weak, prot = max(res["none"]["noise"], default=np.inf), max(res["les"]["noise"], default=np.inf)
     msg = f"max noise / (rho g H): none {weak:.3g}, les {prot:.3g}; runs {res}"
     assert res["les"]["blow_up"] is None and prot < 2.0e-3, "protected run noisy: " + msg
@@ -62,11 +62,11 @@ def test_hydrostatic_pressure_noise(device):
 def test_dam_break_pressure_noise(device):
     """Dam break H/dx = 24 to T = t sqrt(2g/a) = 1 (CPU: noise "none" 2.1e-2 at T = 0.5, 6.9e-2 at T = 1 and a
     blow-up at T = 1.5; "les" 1.7e-3, 8.3e-4)."""
-    scene = ws.scenes.load("dam_break_2d", resolution=24, model={"density_diffusion": "les"})
+    scene = scenes.load("dam_break_2d", resolution=24, model={"density_diffusion": "les"})
     ts = scene.info["T_scale"]
     times = [0.5 / ts, 1.0 / ts]
     prot = _run(scene, device, times)
-    weak = _run(ws.scenes.load("dam_break_2d", resolution=24, model={"density_diffusion": "none"}), device, times)
+    weak = _run(scenes.load("dam_break_2d", resolution=24, model={"density_diffusion": "none"}), device, times)
     msg = f"weak (none): {weak} | protected (les): {prot}"
     assert prot["blow_up"] is None and max(prot["noise"]) < 5.0e-3, "protected run noisy: " + msg
     assert weak["blow_up"] or max(weak["noise"]) > 1.0e-2, "weak run not caught: " + msg

@@ -17,13 +17,14 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
+from warp_sph import scenes
 
 RES = 20
 T_END = 0.45  # past the lambda band's blow-up (0.37 s at this resolution)
 
 
 def _run(device, band, **model):
-    scene = ws.scenes.load("slug_impact_2d", resolution=RES, model={"surface_band": band, **model})
+    scene = scenes.load("slug_impact_2d", resolution=RES, model={"surface_band": band, **model})
     sim = ws.Simulation(scene, device=device, quiet=True)
     try:
         sim.run(t_end=T_END, output_every=0.05)

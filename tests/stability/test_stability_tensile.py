@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 from warp_sph import validation as V
 
 WEAK = {"tensile_switch": False, "shifting": "none"}
@@ -69,7 +69,7 @@ def periodic_nn_distance(x, period):
 def _taylor_green(device, res, Re, times, weak, diffusion, C_S=0.0):
     over = dict(WEAK) if weak else {}
     over.update(density_diffusion=diffusion, C_S=C_S)
-    sim = ws.Simulation(ws.scenes.load("taylor_green_2d", resolution=res, model=over, Re=Re), device=device,
+    sim = ws.Simulation(scenes.load("taylor_green_2d", resolution=res, model=over, Re=Re), device=device,
                         quiet=True)
     nn_min, lam_min, blew = np.inf, np.inf, None
     try:

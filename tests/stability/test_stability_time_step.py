@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
+from warp_sph import scenes
 from warp_sph.model import CFL_ACOUSTIC_MAX
 
 
 def _scene(dt_factor=None, integrator="rk4"):
-    base = ws.scenes.load("hydrostatic_2d", resolution=10)
+    base = scenes.load("hydrostatic_2d", resolution=10)
     h, c0 = base.model.smoothing_length(2, base.dx), base.model.c0
     over = {"integrator": integrator}
     if integrator != "rk4":
@@ -23,7 +24,7 @@ def _scene(dt_factor=None, integrator="rk4"):
     if dt_factor is not None:
         over["dt"] = dt_factor * h / c0
         over["dt_unsafe"] = True  # run it: the point is the blow-up detector (unset, the run is refused up front)
-    return ws.scenes.load("hydrostatic_2d", resolution=10, model=over), h, c0
+    return scenes.load("hydrostatic_2d", resolution=10, model=over), h, c0
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "rk2"])
@@ -63,13 +64,13 @@ def test_dt_above_cfl_is_caught(device, integrator, tmp_path):
 @pytest.mark.parametrize("integrator", ["rk4", "rk2"])
 def test_dt_above_cfl_is_refused_before_the_run(integrator):
     # without dt_unsafe the same settings are a configuration error naming Model.dt and the stable bound
-    base = ws.scenes.load("hydrostatic_2d", resolution=10)
+    base = scenes.load("hydrostatic_2d", resolution=10)
     h, c0 = base.model.smoothing_length(2, base.dx), base.model.c0
     cmax = CFL_ACOUSTIC_MAX[integrator]
     over = {"integrator": integrator, "cfl_acoustic": min(1.0, cmax)}
-    bad = ws.scenes.load("hydrostatic_2d", resolution=10, model=dict(over, dt=1.05 * cmax * h / c0))
+    bad = scenes.load("hydrostatic_2d", resolution=10, model=dict(over, dt=1.05 * cmax * h / c0))
     with pytest.raises(ws.ConfigError, match=r"Model\.dt=.* is CFL-unsafe") as info:
         ws.Simulation(bad, device="cpu", quiet=True)
     assert f"dt <= {cmax * h / c0:.3g} s" in str(info.value)
-    ok = ws.scenes.load("hydrostatic_2d", resolution=10, model=dict(over, dt=0.95 * cmax * h / c0))
+    ok = scenes.load("hydrostatic_2d", resolution=10, model=dict(over, dt=0.95 * cmax * h / c0))
     ws.Simulation(ok, device="cpu", quiet=True)  # just below the bound: accepted

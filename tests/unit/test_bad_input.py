@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import cli
+from warp_sph import cli, scenes
 
 DAM = ["dam_break_2d", "--device", "cpu", "--resolution", "10"]
 
@@ -108,7 +108,7 @@ def test_a_resolution_that_fits_builds_it_all_without_a_warning():
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        ps = ws.scenes.load("dam_break_2d", resolution=16).build()
+        ps = scenes.load("dam_break_2d", resolution=16).build()
     a = 0.05715  # the column's width; height 2a
     assert ps.n_fluid * ps.dx**2 == pytest.approx(2 * a * a, rel=1e-9)
 

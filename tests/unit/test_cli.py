@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import Kind, cli
+from warp_sph import Kind, cli, scenes
 from warp_sph.io import read_snapshot
 from warp_sph.snapshot import FIELD, FIELDS
 
@@ -48,7 +48,7 @@ def _cuda_available():
 def test_list_prints_every_scene(capsys):
     rc, out, err = run_cli(capsys, "list")
     assert rc == 0, err
-    for name, desc, res, t_end in ws.scenes.describe():
+    for name, desc, res, t_end in scenes.describe():
         line = next(l for l in out.splitlines() if l.startswith(name + " "))
         assert desc in line
         assert f"resolution {res}" in line
@@ -65,7 +65,7 @@ def test_run_writes_summary_and_snapshots(tmp_path, capsys):
     assert "Traceback" not in err
     # the line printed before the run
     pre = out.splitlines()[0]
-    scene = ws.scenes.load("dam_break_2d", resolution=16, tank_length=4.0).build()
+    scene = scenes.load("dam_break_2d", resolution=16, tank_length=4.0).build()
     for piece in ("dam_break_2d", f"{scene.n_fluid} fluid", f"{scene.n_wall} wall", f"dx={scene.dx:.4g}",
                   f"h={scene.h:.4g}", f"c0={scene.model.c0:.4g}", "device cpu", "steps"):
         assert piece in pre, (piece, pre)
@@ -361,7 +361,7 @@ def test_run_banner_dt_estimate_is_the_limit_the_solver_takes(name, res, model, 
     """The banner's pre-run dt (and step count) is the limit the device computes at step 1, for a scene limited by each
     of the limits known before the run (a user budgeting a run reads it): docs/model.md#time-step formulas, checked here
     by hand and against the device's dt_limits."""
-    scene = ws.scenes.load(name, resolution=res, model=model)
+    scene = scenes.load(name, resolution=res, model=model)
     sim = ws.Simulation(scene, device="cpu", quiet=True)
     m, h = sim.model, float(sim.solver.prm.h)
     from types import SimpleNamespace

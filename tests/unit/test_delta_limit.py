@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 
 N = 20  # particles per side: h = 2 dx = 0.1, R = 0.2 (L = 1)
 U, C0 = 1.0, 10.0  # taylor_green_2d: U = 1, c0 = U / 0.1
@@ -20,7 +20,7 @@ ND_EXACT = 4.0 * math.pi * U
 
 
 def one_step(device, **model):
-    scene = ws.scenes.load("taylor_green_2d", resolution=N, model=dict(density_diffusion="les", **model))
+    scene = scenes.load("taylor_green_2d", resolution=N, model=dict(density_diffusion="les", **model))
     sim = ws.Simulation(scene, device=device, quiet=True, check_every=1)
     sim.advance(1)
     lim = sim.dt_limits()

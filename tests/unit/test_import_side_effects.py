@@ -74,8 +74,9 @@ def test_kernels_of_the_package_are_forward_only():
     from warp._src.context import user_modules
 
     import warp_sph as ws
+    from warp_sph import scenes
 
-    sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=6), device="cpu")
+    sim = ws.Simulation(scenes.load("dam_break_2d", resolution=6), device="cpu")
     sim.advance(1)
     ours = []
     for module in list(user_modules.values()):

@@ -96,8 +96,9 @@ def test_davinci_metrics_in_a_short_run():
     # at most freely since it crossed the plane: z0 - g t^2 / 2 <= lowest <= z0 + dx.  The fluid mass is the sum of
     # the same float32 masses plus the inflow, so the imbalance is float round-off (< 1e-6).
     import warp_sph as ws
+    from warp_sph import scenes
 
-    scene = ws.scenes.load("davinci_jet", resolution=4, pool_length=3.0, pool_width=2.5)
+    scene = scenes.load("davinci_jet", resolution=4, pool_length=3.0, pool_width=2.5)
     sim = ws.Simulation(scene, device="cpu", quiet=True)
     sim.run(t_end=0.2, output_every=0.1)
     first, last = sim.metrics_history[0], sim.metrics_history[-1]

@@ -113,9 +113,10 @@ def test_decomposed_run_matches_one_rank(serial, tmp_path, case, n_ranks):
 THIN_HALO = """
 import sys
 import warp_sph as ws
+from warp_sph import scenes
 from warp_sph import Kind
 from warp_sph.parallel.driver import DistributedSimulation
-scene = ws.scenes.load("dam_break_2d", resolution=40)
+scene = scenes.load("dam_break_2d", resolution=40)
 R = 2.0 * scene.smoothing_length()
 sim = DistributedSimulation(scene, device="cpu", out_dir=sys.argv[1], quiet=True, halo_width=R)
 sim.run({t_end}, output_every={t_end})
@@ -193,11 +194,11 @@ def test_halo_width_counts_the_chained_passes():
     the free-surface vicinity (no PST) or without walls; plus twice the displacement bound of one step."""
     import dataclasses
 
-    import warp_sph as ws
+    from warp_sph import scenes
     from warp_sph.parallel.decomposition import chained_neighbour_passes, halo_width
     from warp_sph.solver import pass_config
 
-    ps = ws.scenes.load("dam_break_2d", resolution=10).build()
+    ps = scenes.load("dam_break_2d", resolution=10).build()
     cfg = pass_config(ps)
     assert chained_neighbour_passes(cfg, has_walls=True) == 4
     assert chained_neighbour_passes(cfg, has_walls=False) == 3

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 
 
 def _two_layer(res=10):
-    return ws.scenes.load("two_layer_hydrostatic_2d", resolution=res)
+    return scenes.load("two_layer_hydrostatic_2d", resolution=res)
 
 
 def test_initial_density_and_mass_per_phase():
@@ -78,7 +78,7 @@ def test_air_components_counts_separate_regions():
 
 
 def _bubble_run(eps, t_nondim=1.5, res=6):
-    scene = ws.scenes.load("bubble_rise_2d", resolution=res, model={"interface_epsilon": eps})
+    scene = scenes.load("bubble_rise_2d", resolution=res, model={"interface_epsilon": eps})
     tu = scene.info["time_unit"]
     sim = ws.Simulation(scene, device="cpu", quiet=True)
     hist = []
@@ -173,11 +173,11 @@ def test_two_phase_step_rules():
     with pytest.raises(ws.ConfigError, match="tensile_switch_phases"):
         ws.Model(tensile_switch_phases="air")
     # the option compiles in only where it is selected (wp.static in kernels/passes.py)
-    sc = ws.scenes.load("two_layer_hydrostatic_2d", resolution=10, model={"interface_pressure": "impedance"})
+    sc = scenes.load("two_layer_hydrostatic_2d", resolution=10, model={"interface_pressure": "impedance"})
     cfg = pass_config(sc.build())
     assert cfg.interface_pressure_impedance and not cfg.switch_further_phases
     assert not pass_config(_two_layer().build()).interface_pressure_impedance
-    single = ws.scenes.load("hydrostatic_2d", resolution=10, model={"interface_pressure": "impedance"})
+    single = scenes.load("hydrostatic_2d", resolution=10, model={"interface_pressure": "impedance"})
     assert not pass_config(single.build()).multiphase  # one phase: no multiphase code at all
 
 
@@ -194,7 +194,7 @@ def test_impedance_weights_are_adjoint_and_consistent():
 
 
 def _impedance_tank(res, t_nondim, n_out, lid=1000.0):
-    scene = ws.scenes.load("two_layer_hydrostatic_2d", resolution=res, model={"interface_pressure": "impedance"},
+    scene = scenes.load("two_layer_hydrostatic_2d", resolution=res, model={"interface_pressure": "impedance"},
                            lid_pressure=lid)
     tu = scene.info["time_unit"]
     sim = ws.Simulation(scene, device="cpu", quiet=True)

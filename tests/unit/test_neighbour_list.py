@@ -12,6 +12,7 @@ import pytest
 import warp as wp
 
 import warp_sph as ws
+from warp_sph import scenes
 
 FIELDS = ("x", "v", "rho_perturbation", "p", "free_surface", "shift_velocity", "lambda")
 LEGACY = ws.Performance(neighbour_list=False, legacy_passes=True, reorder_every=0)
@@ -21,7 +22,7 @@ LIST = ws.Performance(neighbour_list=True, reorder_every=0)
 
 
 def _run(scene_name, res, perf, steps, check_every=5):
-    sim = ws.Simulation(ws.scenes.load(scene_name, resolution=res), device="cpu", quiet=True, performance=perf,
+    sim = ws.Simulation(scenes.load(scene_name, resolution=res), device="cpu", quiet=True, performance=perf,
                         check_every=check_every)
     sim.advance(steps)
     return sim, sim.snapshot()
@@ -55,7 +56,7 @@ def test_list_rebuilds_when_particles_move_and_matches_grid():
     # move every particle by 0.6 s after a build: the device check must rebuild (else pairs within R are missed)
     sims = {}
     for name, perf in (("grid", GRID), ("list", LIST)):
-        sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=10), device="cpu", quiet=True, performance=perf)
+        sim = ws.Simulation(scenes.load("dam_break_2d", resolution=10), device="cpu", quiet=True, performance=perf)
         s = sim.solver
         s.evaluate(reduce_stats=False)
         rng = np.random.default_rng(1)
@@ -80,7 +81,7 @@ def test_list_rebuilds_when_particles_move_and_matches_grid():
 def test_list_overflow_grows_the_list_and_repeats_the_steps():
     """A list too short for the crowding of the flow (12 slots; dam_break_2d has ~40 within R + s) is grown at the
     host check and the batch repeated from its start: the run equals one with a list long enough from the start."""
-    scene = ws.scenes.load("dam_break_2d", resolution=10)
+    scene = scenes.load("dam_break_2d", resolution=10)
     short = ws.Simulation(scene, device="cpu", quiet=True, check_every=3,
                           performance=ws.Performance(neighbour_list=True, max_neighbours=12, reorder_every=0))
     short.advance(6)
@@ -100,7 +101,7 @@ def test_list_past_the_slot_limit_is_a_capacity_error(monkeypatch, tmp_path):
 
     monkeypatch.setattr(run_guard, "MAX_LIST_SLOTS", 16)
     perf = ws.Performance(neighbour_list=True, max_neighbours=12, reorder_every=0)
-    sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=10), device="cpu", quiet=True, performance=perf,
+    sim = ws.Simulation(scenes.load("dam_break_2d", resolution=10), device="cpu", quiet=True, performance=perf,
                         check_every=1, out_dir=str(tmp_path / "run"))
     with pytest.raises(ws.CapacityError) as e:
         sim.advance(1)
@@ -109,7 +110,7 @@ def test_list_past_the_slot_limit_is_a_capacity_error(monkeypatch, tmp_path):
 
 
 def test_default_list_size_and_memory():
-    sim = ws.Simulation(ws.scenes.load("dam_break_3d", resolution=8), device="cpu", quiet=True,
+    sim = ws.Simulation(scenes.load("dam_break_3d", resolution=8), device="cpu", quiet=True,
                         performance=ws.Performance(neighbour_list=True))
     nl = sim.solver.nlist
     # 3D, R = 3 dx, s = 0.1 R: 4/3 pi 3.3^3 = 150 lattice points, x 1.3 + 8

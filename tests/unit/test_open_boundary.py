@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 from warp_sph.io.hdf5 import read_snapshot
 
 
 def _channel(t_end, res=10, device="cpu", check_every=10, capacity=None, out_dir=None, output_every=None):
-    scene = ws.scenes.load("channel_2d", resolution=res)
+    scene = scenes.load("channel_2d", resolution=res)
     sim = ws.Simulation(scene, device=device, quiet=True, check_every=check_every, capacity=capacity,
                         out_dir=out_dir)
     snaps = []
@@ -69,7 +69,7 @@ def test_channel_steady_for_20_flow_through_times():
 
 
 def test_capacity_overflow_is_a_clear_error(tmp_path):
-    scene = ws.scenes.load("channel_2d", resolution=8)
+    scene = scenes.load("channel_2d", resolution=8)
     n = scene.build().n
     sim = ws.Simulation(scene, device="cpu", quiet=True, check_every=5, capacity=n + 3, out_dir=str(tmp_path))
     with pytest.raises(ws.CapacityError) as e:
@@ -100,7 +100,7 @@ def test_bad_open_boundary_input(call, match):
 def test_restart_keeps_open_boundaries(tmp_path):
     sim, snaps = _channel(t_end=1.0, res=8, out_dir=str(tmp_path / "a"))
     last = sim.snapshot_files[-1]
-    sim2 = ws.Simulation(ws.scenes.load("channel_2d", resolution=8), device="cpu", quiet=True, check_every=10,
+    sim2 = ws.Simulation(scenes.load("channel_2d", resolution=8), device="cpu", quiet=True, check_every=10,
                          restart=last)
     assert sim2.solver.open and sim2.ob_totals["mass_in_total"] == pytest.approx(snaps[-1][1]["mass_in_total"])
     sim2.run(t_end=2.0)
@@ -113,7 +113,7 @@ def test_restart_keeps_open_boundaries(tmp_path):
 
 
 def test_davinci_jet_two_phase_inlet_layout():
-    scene = ws.scenes.load("davinci_jet", resolution=5, phases=2, pool_length=3.0, pool_width=2.5)
+    scene = scenes.load("davinci_jet", resolution=5, phases=2, pool_length=3.0, pool_width=2.5)
     ps = scene.build()
     inl = ps.kind == Kind.INLET
     core = inl & (np.abs(ps.x[:, 1] - 0.5 * 2.5 * 0.4) < 0.2) & (np.abs(ps.x[:, 2] - scene.info["H_P"] - 0.7) < 0.2)
@@ -129,7 +129,7 @@ def test_davinci_jet_two_phase_inlet_layout():
 
 def test_davinci_jet_single_phase_runs_at_resolution_10():
     # the Da Vinci jet (CPU part): the paper's scene at H_J/dx = 10, a short run
-    scene = ws.scenes.load("davinci_jet", resolution=10)
+    scene = scenes.load("davinci_jet", resolution=10)
     sim = ws.Simulation(scene, device="cpu", quiet=True, check_every=3)
     sim.advance(3)
     s = sim.snapshot()

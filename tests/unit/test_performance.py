@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import SurfaceClass
+from warp_sph import SurfaceClass, scenes
 
 FIELDS = ("x", "v", "rho_perturbation", "p", "free_surface", "shift_velocity", "lambda")
 
 
 def _run(scene_name, res, perf, device, steps=30, **scene_kw):
-    scene = ws.scenes.load(scene_name, resolution=res, **scene_kw)
+    scene = scenes.load(scene_name, resolution=res, **scene_kw)
     sim = ws.Simulation(scene, device=device, quiet=True, performance=perf, check_every=5)
     sim.advance(steps)
     return sim, sim.snapshot()
@@ -54,7 +54,7 @@ def test_blow_up_restores_reordered_state(tmp_path):
     # nu^delta cap allows, docs/decisions/001-nu-delta-cap.md)
     out = []
     for perf in (ws.Performance.reference(), ws.Performance(reorder_every=1)):
-        scene = ws.scenes.load("dam_break_2d", resolution=10, model={"rho_ratio_bounds": (0.997, 2.0)})
+        scene = scenes.load("dam_break_2d", resolution=10, model={"rho_ratio_bounds": (0.997, 2.0)})
         sim = ws.Simulation(scene, device="cpu", quiet=True, performance=perf, check_every=2)
         with pytest.raises(ws.SimulationBlowUp) as e:
             sim.run(t_end=0.5)
@@ -93,7 +93,7 @@ def test_bad_performance_settings(bad):
 
 
 def test_reorder_puts_fluid_first_in_cell_order():
-    scene = ws.scenes.load("dam_break_2d", resolution=10)
+    scene = scenes.load("dam_break_2d", resolution=10)
     sim = ws.Simulation(scene, device="cpu", quiet=True, performance=ws.Performance(reorder_every=1), check_every=1)
     sim.advance(2)
     st = sim.solver.state

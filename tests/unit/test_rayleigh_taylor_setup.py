@@ -5,12 +5,11 @@ the displacement is divergence-free (areas kept; pairs shortened at most by its 
 import numpy as np
 import pytest
 
-import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 
 
 def _interface_error_and_spacing(conform, res=20, a0=0.02):
-    ps = ws.scenes.load("rayleigh_taylor_2d", resolution=res, a0=a0, mode="cos", seed_velocity=True,
+    ps = scenes.load("rayleigh_taylor_2d", resolution=res, a0=a0, mode="cos", seed_velocity=True,
                         conform=conform, walls="free-slip").build()
     f = ps.kind == Kind.FLUID
     x, ph, dx, k = ps.x[f, :2], ps.phase[f], ps.dx, 2.0 * np.pi

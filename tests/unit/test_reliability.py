@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import cli
+from warp_sph import cli, scenes
 from warp_sph.io import hdf5
 
 TINY = ["dam_break_2d", "--device", "cpu", "--resolution", "16", "--t-end", "0.002", "--output-every", "0.001"]
@@ -68,8 +68,8 @@ def test_fluid_outside_every_wall_box_is_a_warning_and_open_scenes_build():
         s.build()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert ws.scenes.load("davinci_jet", resolution=4).build().n_fluid > 0
-        assert ws.scenes.load("channel_2d", resolution=8).build().n_fluid > 0
+        assert scenes.load("davinci_jet", resolution=4).build().n_fluid > 0
+        assert scenes.load("channel_2d", resolution=8).build().n_fluid > 0
 
 
 # ---------------------------------------------------------------------------------------------- size (6)
@@ -92,7 +92,7 @@ def test_c0_too_small_for_the_initial_pressure(tmp_path, capsys):
     # the inverse Tait EOS at the column's bottom pressure rho g H (H = 2a): (1 + 7 p / (rho0 c^2))^(1/7) = 1.25
     p = 1000.0 * 9.81 * (2 * 0.05715 - 0.5 * 2 * 0.05715 / 16)  # the lowest particle row sits dx/2 above the floor
     assert need == pytest.approx((7 * p / (1000.0 * (1.25**7 - 1))) ** 0.5, rel=2e-3)
-    ws.scenes.load("dam_break_2d", resolution=16, model={"c0": need}).build()  # that c0 starts
+    scenes.load("dam_break_2d", resolution=16, model={"c0": need}).build()  # that c0 starts
 
 
 # ---------------------------------------------------------------------------------------------- model (9, 14)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import cli
+from warp_sph import cli, scenes
 from warp_sph.io import hdf5, read_snapshot
 
 SCENE, RES = "hydrostatic_2d", 10
@@ -29,7 +29,7 @@ def alarm():
 
 
 def _sim(out_dir, restart=None):
-    return ws.Simulation(ws.scenes.load(SCENE, resolution=RES), device="cpu", out_dir=str(out_dir), quiet=True,
+    return ws.Simulation(scenes.load(SCENE, resolution=RES), device="cpu", out_dir=str(out_dir), quiet=True,
                          restart=restart)
 
 
@@ -147,7 +147,7 @@ def test_restart_model_changes_only_with_a_restart(tmp_path):
     sim = _sim(tmp_path)
     path = str(tmp_path / "snap.h5")
     sim.save(path)
-    scene = ws.scenes.load(SCENE, resolution=RES)
+    scene = scenes.load(SCENE, resolution=RES)
     changed = ws.Simulation(scene, device="cpu", quiet=True, restart=path, restart_model={"lambda_candidate": 0.9})
     assert changed.model.lambda_candidate == 0.9 and changed.model.C_S == sim.model.C_S
     with pytest.raises(ws.ConfigError, match="needs restart"):
@@ -165,10 +165,10 @@ def test_restart_into_another_scene_or_resolution_is_refused(tmp_path):
     path = str(tmp_path / "snap.h5")
     sim.save(path)
     with pytest.raises(ws.ConfigError, match=f"scene '{SCENE}', not 'taylor_green_2d'"):
-        ws.Simulation(ws.scenes.load("taylor_green_2d", resolution=16), device="cpu", quiet=True, restart=path)
+        ws.Simulation(scenes.load("taylor_green_2d", resolution=16), device="cpu", quiet=True, restart=path)
     with pytest.raises(ws.ConfigError, match=r"dx=0\.1 m but scene 'hydrostatic_2d' has dx=0\.05 m"):
-        ws.Simulation(ws.scenes.load(SCENE, resolution=2 * RES), device="cpu", quiet=True, restart=path)
-    again = ws.Simulation(ws.scenes.load(SCENE, resolution=RES), device="cpu", quiet=True, restart=path)
+        ws.Simulation(scenes.load(SCENE, resolution=2 * RES), device="cpu", quiet=True, restart=path)
+    again = ws.Simulation(scenes.load(SCENE, resolution=RES), device="cpu", quiet=True, restart=path)
     assert again.time == sim.time and again.n_fluid == sim.n_fluid
 
 
@@ -252,7 +252,7 @@ def test_restarted_run_reports_the_same_metrics(tmp_path, alarm, scene, res):
     # metrics measured against the initial state (L_z(0), the core's ids; the drop's initial moments) take it from
     # the scene as built, not from the first snapshot a run sees, which after a restart is the restart time
     def sim(out, restart=None):
-        return ws.Simulation(ws.scenes.load(scene, resolution=res), device="cpu", out_dir=str(tmp_path / out),
+        return ws.Simulation(scenes.load(scene, resolution=res), device="cpu", out_dir=str(tmp_path / out),
                              quiet=True, restart=restart)
 
     straight = sim("straight")

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import cli
+from warp_sph import cli, scenes
 from warp_sph.io import read_snapshot
 from warp_sph.io.run_dir import LOCK, RunLock
 
@@ -114,7 +114,7 @@ def test_wall_limit_message_names_the_resume_command(tmp_path, capsys, fake_cloc
 
 
 def _channel(out_dir, **kw):
-    return ws.Simulation(ws.scenes.load("channel_2d", resolution=8), device="cpu", quiet=True, check_every=3,
+    return ws.Simulation(scenes.load("channel_2d", resolution=8), device="cpu", quiet=True, check_every=3,
                          out_dir=str(out_dir), **kw)
 
 
@@ -142,13 +142,13 @@ def test_api_resume_refuses_another_model_and_output_times(tmp_path, fake_clock)
     sim = _channel(tmp_path)
     sim.run(0.3, 0.1, wall_limit=2)
     assert sim.status == "wall_limit"
-    scene = ws.scenes.load("channel_2d", resolution=8, model={"C_S": 0.0})
+    scene = scenes.load("channel_2d", resolution=8, model={"C_S": 0.0})
     with pytest.raises(ws.ConfigError, match="C_S"):
         ws.Simulation(scene, device="cpu", quiet=True, out_dir=str(tmp_path), resume=True)
     with pytest.raises(ws.ConfigError, match="output_every"):
         _channel(tmp_path, resume=True).run(0.3, 0.05)
     with pytest.raises(ws.ConfigError, match="resume=True"):
-        ws.Simulation(ws.scenes.load("channel_2d", resolution=8), device="cpu", quiet=True, resume=True)
+        ws.Simulation(scenes.load("channel_2d", resolution=8), device="cpu", quiet=True, resume=True)
 
 
 # ---------------------------------------------------------------------------------------------- folder rules
@@ -173,7 +173,7 @@ def test_new_run_into_a_folder_holding_another_run(tmp_path, capsys):
     assert "snapshot_00002" in xdmf and "snapshot_00003" not in xdmf
     assert keep.read_text() == "mine"  # not a run file
     with pytest.raises(ws.ConfigError, match="already holds a run"):
-        ws.Simulation(ws.scenes.load("dam_break_2d", resolution=16), device="cpu", out_dir=old)
+        ws.Simulation(scenes.load("dam_break_2d", resolution=16), device="cpu", out_dir=old)
 
 
 def test_second_run_into_a_locked_folder_is_refused(tmp_path, capsys):
@@ -204,7 +204,7 @@ def test_restart_of_no_slip_walls_is_bitwise_identical(tmp_path):
     """Snapshots do not hold the walls' mirror vectors (the no-slip ghost velocity); a restart used to run with
     zeros there.  They now come from the scene, by particle id."""
     def sim(out, restart=None):
-        return ws.Simulation(ws.scenes.load("poiseuille_2d", resolution=10), device="cpu", quiet=True,
+        return ws.Simulation(scenes.load("poiseuille_2d", resolution=10), device="cpu", quiet=True,
                              out_dir=str(tmp_path / out), restart=restart)
 
     straight = sim("a")

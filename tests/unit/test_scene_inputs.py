@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import Kind
+from warp_sph import Kind, scenes
 
 
 @pytest.mark.parametrize("scene,param,value", [
@@ -17,7 +17,7 @@ from warp_sph import Kind
 ])
 def test_physical_magnitudes_must_be_positive(scene, param, value):
     with pytest.raises(ws.ConfigError, match=rf"parameter {param}=.*: must be a positive finite number"):
-        ws.scenes.load(scene, resolution=4, **{param: value})
+        scenes.load(scene, resolution=4, **{param: value})
 
 
 @pytest.mark.parametrize("kwargs,match", [
@@ -29,24 +29,24 @@ def test_physical_magnitudes_must_be_positive(scene, param, value):
 def test_load_rejects_bad_resolution_and_model_keys(kwargs, match):
     # the Python API's counterpart of the CLI's --set check: a ConfigError naming the key, not Model's TypeError
     with pytest.raises(ws.ConfigError, match=match):
-        ws.scenes.load("dam_break_2d", **kwargs)
+        scenes.load("dam_break_2d", **kwargs)
 
 
 def test_elliptic_drop_needs_a_strain_rate_and_particles():
     with pytest.raises(ws.ConfigError, match=r"parameter A0=0.0: must be a non-zero finite number"):
-        ws.scenes.load("elliptic_drop_2d", resolution=10, A0=0.0)
+        scenes.load("elliptic_drop_2d", resolution=10, A0=0.0)
     with pytest.raises(ws.ConfigError, match=r"elliptic_drop_2d.*resolution too coarse"):
-        ws.scenes.load("elliptic_drop_2d", resolution=0.6)
+        scenes.load("elliptic_drop_2d", resolution=0.6)
 
 
 def test_parameters_that_may_be_zero_are_accepted():
-    s = ws.scenes.load("two_layer_hydrostatic_2d", resolution=6, lid_pressure=0.0)  # gauge pressure: zero is valid
+    s = scenes.load("two_layer_hydrostatic_2d", resolution=6, lid_pressure=0.0)  # gauge pressure: zero is valid
     assert s.build().n_fluid > 0
 
 
 def test_two_layer_metrics_at_a_coarse_resolution(device):
     # width / dx = 4: no lattice column lies 3 dx away from both side walls (the metric's usual band)
-    scene = ws.scenes.load("two_layer_hydrostatic_2d", resolution=4)
+    scene = scenes.load("two_layer_hydrostatic_2d", resolution=4)
     sim = ws.Simulation(scene, device=device, quiet=True)
     sim.run(t_end=2e-3)
     m = scene.metrics(sim.snapshot())
@@ -58,7 +58,7 @@ def test_two_layer_metrics_at_a_coarse_resolution(device):
 
 def test_dam_break_3d_builds_at_a_coarse_resolution():
     # the tank's wall layers (a few dx) must fit the domain however coarse dx is
-    ps = ws.scenes.load("dam_break_3d", resolution=2).build()
+    ps = scenes.load("dam_break_3d", resolution=2).build()
     assert ps.n_fluid > 0 and ps.n_wall > 0
 
 
@@ -80,17 +80,17 @@ def test_run_goes_on_when_every_fluid_particle_has_left(device):
 
 def test_too_coarse_or_inconsistent_geometry_names_scene_and_resolution():
     with pytest.raises(ws.ConfigError, match=r"scene 'dam_break_2d' at resolution 1: .*no particle fits"):
-        ws.scenes.load("dam_break_2d", resolution=1)
+        scenes.load("dam_break_2d", resolution=1)
     # a tank shorter than the water column: the fluid reaches into the tank's wall layers
     with pytest.raises(ws.ConfigError, match=r"scene 'dam_break_2d': fluid box .* overlaps the wall layers .* \+x face"):
-        ws.scenes.load("dam_break_2d", resolution=40, tank_length=0.01).build()
+        scenes.load("dam_break_2d", resolution=40, tank_length=0.01).build()
 
 
 def test_a_resolution_beyond_host_memory_is_a_config_error():
     # 1e5 per column in 2D: ~5e9 particles, counted before any is built
     with pytest.raises(ws.ConfigError, match=r"scene 'hydrostatic_2d': add_fluid_box .* needs 2e\+10 particles at "
                                              r"dx=1e-05 m: about .* of host memory"):
-        ws.scenes.load("hydrostatic_2d", resolution=100000)
+        scenes.load("hydrostatic_2d", resolution=100000)
 
 
 @pytest.mark.parametrize("h_factor", [0.2, 0.99])
@@ -103,13 +103,13 @@ def test_kernel_support_below_two_spacings_is_refused(h_factor):
 @pytest.mark.parametrize("capacity", [10**12, 3.5, 0])
 def test_capacity_outside_int32_slots_is_refused(capacity):
     with pytest.raises(ws.ConfigError, match=r"capacity must be a whole number of particle slots"):
-        ws.Simulation(ws.scenes.load("hydrostatic_2d", resolution=6), device="cpu", quiet=True, capacity=capacity)
+        ws.Simulation(scenes.load("hydrostatic_2d", resolution=6), device="cpu", quiet=True, capacity=capacity)
 
 
 def test_device_arrays_beyond_memory_are_a_config_error():
     # 2**31 - 2 slots of every per-particle array: tens of GB, refused by the allocator -> one message, no traceback
     with pytest.raises(ws.ConfigError, match=r"device cpu: not enough memory for .* particles \(capacity"):
-        ws.Simulation(ws.scenes.load("hydrostatic_2d", resolution=6), device="cpu", quiet=True, capacity=2**31 - 2)
+        ws.Simulation(scenes.load("hydrostatic_2d", resolution=6), device="cpu", quiet=True, capacity=2**31 - 2)
 
 
 @pytest.mark.parametrize("velocity", [(1, 2, 3, 4), (1, 2, 3), (1.0, float("inf")), "fast"])
@@ -123,7 +123,7 @@ def test_a_constant_velocity_of_the_wrong_size_is_refused_when_added(velocity):
 def test_a_periodic_box_shorter_than_two_supports_says_how_many_spacings_it_needs():
     with pytest.raises(ws.ConfigError, match=r"scene 'taylor_green_2d': periodic length along x .* 8 particle spacings "
                                              r"or more across it \(a finer resolution\), 5 now"):
-        ws.scenes.load("taylor_green_2d", resolution=5).build()
+        scenes.load("taylor_green_2d", resolution=5).build()
 
 
 def test_linear_fit_of_too_few_points_is_nan():
@@ -136,7 +136,7 @@ def test_linear_fit_of_too_few_points_is_nan():
 def test_simulation_rejects_unusable_out_dir_save_path_and_step_count(tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
-    scene = ws.scenes.load("dam_break_2d", resolution=6)
+    scene = scenes.load("dam_break_2d", resolution=6)
     with pytest.raises(ws.ConfigError, match=r"out_dir .*a_file/run' cannot be created"):
         ws.Simulation(scene, device="cpu", quiet=True, out_dir=str(blocker / "run"))
     sim = ws.Simulation(scene, device="cpu", quiet=True)
@@ -149,7 +149,7 @@ def test_simulation_rejects_unusable_out_dir_save_path_and_step_count(tmp_path):
 def test_snapshot_in_solver_order_holds_the_same_particles(device):
     # snapshot(order="solver") skips the id reorder: sorted by id it must equal the id-ordered snapshot field by field,
     # and be a copy (on the CPU a.numpy() is the device memory itself)
-    sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=10), device=device, quiet=True).run(t_end=0.02)
+    sim = ws.Simulation(scenes.load("dam_break_2d", resolution=10), device=device, quiet=True).run(t_end=0.02)
     a, b = sim.snapshot(), sim.snapshot(order="solver")
     o = np.argsort(b["id"], kind="stable")
     arrays = [k for k, v in a.items() if isinstance(v, np.ndarray) and v.ndim > 0 and len(v) == len(o)]
@@ -166,7 +166,7 @@ def test_snapshot_in_solver_order_holds_the_same_particles(device):
 def test_run_hands_order_free_metrics_the_solver_order_snapshot(device, monkeypatch):
     # with metrics alone (no out_dir, no callback) and scene.metrics_any_order, run() skips the id reorder; the
     # metrics must come out as from the id-ordered snapshot (same particles; sums may differ in the last bits)
-    scene = ws.scenes.load("dam_break_2d", resolution=10)
+    scene = scenes.load("dam_break_2d", resolution=10)
     assert scene.metrics_any_order
     sim = ws.Simulation(scene, device=device, quiet=True, performance=ws.Performance(reorder_every=5))
     orders = []
@@ -190,7 +190,7 @@ def test_run_hands_order_free_metrics_the_solver_order_snapshot(device, monkeypa
 
 def test_cavity_lid_choice_and_which_re_has_a_reference(device):
     with pytest.raises(ws.ConfigError, match=r"lid_driven_cavity_2d lid must be 'span' or 'short'"):
-        ws.scenes.load("lid_driven_cavity_2d", resolution=10, lid="long")
+        scenes.load("lid_driven_cavity_2d", resolution=10, lid="long")
     from warp_sph import validation as V
     with pytest.raises(ws.ConfigError, match=r"lid_driven_cavity Re must be 100, 400 or 1000"):
         V.lid_driven_cavity(device, quick=True, Re=250.0)
@@ -198,7 +198,7 @@ def test_cavity_lid_choice_and_which_re_has_a_reference(device):
         V.lid_driven_cavity(device, quick=True, Re="fast")
     for Re, has_error in ((400.0, True), (1000.0, True), (250.0, False)):
         for lid in ("span", "short"):
-            s = ws.scenes.load("lid_driven_cavity_2d", resolution=10, Re=Re, lid=lid)
+            s = scenes.load("lid_driven_cavity_2d", resolution=10, Re=Re, lid=lid)
             sim = ws.Simulation(s, device=device, quiet=True)
             sim.advance(2)
             m = s.metrics(sim.snapshot())

@@ -8,6 +8,7 @@ import h5py
 import numpy as np
 
 import warp_sph as ws
+from warp_sph import scenes
 from warp_sph.io import hdf5
 from warp_sph.kernels import open_boundary as obk
 from warp_sph.kernels import params, shifting
@@ -28,7 +29,7 @@ def _py_files():
 
 
 def test_the_hdf5_layout_is_the_table(tmp_path):
-    sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=8), device="cpu", out_dir=str(tmp_path),
+    sim = ws.Simulation(scenes.load("dam_break_2d", resolution=8), device="cpu", out_dir=str(tmp_path),
                         quiet=True)
     sim.run(t_end=1e-4, output_every=1e-4)
     sim.close()

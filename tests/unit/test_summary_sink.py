@@ -4,6 +4,7 @@ import json
 import os
 
 import warp_sph as ws
+from warp_sph import scenes
 from warp_sph.sinks import SummarySink
 
 
@@ -16,7 +17,7 @@ def test_summary_at_each_output_then_final(tmp_path):
             s = json.load(f)
         seen.append((s["status"], len(s["metrics"]), len(s["snapshots"])))
 
-    scene = ws.scenes.load("hydrostatic_2d", resolution=8)
+    scene = scenes.load("hydrostatic_2d", resolution=8)
     sim = ws.Simulation(scene, device="cpu", out_dir=out, quiet=True)
     sim.run(t_end=0.02, output_every=0.01, callback=look)
     sim.write_summary()

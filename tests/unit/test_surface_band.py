@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
-from warp_sph import Kind, SurfaceClass
+from warp_sph import Kind, SurfaceClass, scenes
 from warp_sph.open_boundary import tait_density
 
 G = 9.81
 
 
 def _vertical_acceleration_of_a_particle_in_tension(band):
-    ps = ws.scenes.load("hydrostatic_2d", resolution=16, model={"surface_band": band}).build()
+    ps = scenes.load("hydrostatic_2d", resolution=16, model={"surface_band": band}).build()
     fl = np.where(ps.kind == Kind.FLUID)[0]
     ztop, xmid = ps.x[fl, 1].max(), np.median(ps.x[fl, 0])
     k = fl[np.argmin(np.abs(ps.x[fl, 1] - (ztop - 2 * ps.dx)) + np.abs(ps.x[fl, 0] - xmid))]  # two rows down

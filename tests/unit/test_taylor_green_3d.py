@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import warp_sph as ws
+from warp_sph import scenes
 
 _path = os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks", "accuracy", "tgv3d.py")
 _spec = importlib.util.spec_from_file_location("tgv3d_bench", _path)
@@ -16,7 +17,7 @@ _spec.loader.exec_module(tgv3d)
 
 
 def _initial(n, device):
-    scene = ws.scenes.load("taylor_green_3d", resolution=n)
+    scene = scenes.load("taylor_green_3d", resolution=n)
     return scene.metrics(ws.Simulation(scene, device=device, quiet=True).snapshot())
 
 
@@ -40,7 +41,7 @@ def test_a_few_steps(device, les):
 
 
 def _energy_history(n, device, model, outputs=6, every=0.125):
-    scene = ws.scenes.load("taylor_green_3d", resolution=n, model=model)
+    scene = scenes.load("taylor_green_3d", resolution=n, model=model)
     metrics, scene.metrics = scene.metrics, None
     sim = ws.Simulation(scene, device=device, quiet=True)
     e = [metrics(sim.snapshot(order="solver"))["E_k"]]
@@ -66,7 +67,7 @@ def test_order_free_outputs_equal_the_snapshot_metrics(device):
     # run_one takes its outputs between runs from the device arrays without the id reorder; the same run through
     # Simulation.run with the scene's metrics on full snapshots must give the same series (sums in another order)
     r = tgv3d.run_one(8, "on", device, t_end=0.02, output_every=0.01)
-    scene = ws.scenes.load("taylor_green_3d", resolution=8, model=tgv3d.LES["on"])
+    scene = scenes.load("taylor_green_3d", resolution=8, model=tgv3d.LES["on"])
     sim = ws.Simulation(scene, device=device, quiet=True).run(t_end=0.02, output_every=0.01)
     assert r["steps"] == sim.step_count
     for key in ("t", "E_k", "eps_enstrophy"):

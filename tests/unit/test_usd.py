@@ -173,9 +173,10 @@ def test_xdmf_sidecar_3d(run_dir):
 def test_xdmf_sidecar_and_usd_2d(tmp_path):
     """2D run: XDMF geometry from the (N, 3) x_full, 2-component v as a Matrix; USD points (y up), no meshes."""
     import warp_sph as ws
+    from warp_sph import scenes
     from warp_sph.render.usd import UsdRunWriter
 
-    scene = ws.scenes.load("dam_break_2d", resolution=8)
+    scene = scenes.load("dam_break_2d", resolution=8)
     sim = ws.Simulation(scene, device="cpu", out_dir=str(tmp_path), quiet=True)
     w = UsdRunWriter(str(tmp_path / "usd"), 0.01, fmt="usda")
     sim.run(0.02, output_every=0.01, callback=lambda s: w.write_frame(s.last_snapshot))

@@ -127,15 +127,13 @@ def clear_run(out_dir):
     remove_files(out_dir, run_files(out_dir))
 
 
-def check_out_dir(out_dir, overwrite=False, resume=False, names=("out_dir", "overwrite=True", "resume=True")):
+def check_out_dir(out_dir, overwrite=False, names=("out_dir", "overwrite=True", "resume=True")):
     """The folder rule for a new run (neither a resume nor a restart): a folder holding a run is refused, unless
     `overwrite`, which deletes that run's files first.  `names`: how the caller's user spells the folder, the
-    overwrite and the resume options (the CLI: --out, --overwrite, --resume)."""
-    if overwrite and resume:
-        raise ConfigError(f"{names[1]} and {names[2]} exclude each other (replace the run in the folder, or "
-                          "continue it)")
+    overwrite and the resume options (the CLI: --out, --overwrite, --resume; run_rules.OptionNames.folder).  That
+    resume and overwrite exclude each other: run_rules.check_folder_options."""
     remove_stale_temporaries(out_dir)
-    if resume or not holds_run(out_dir):
+    if not holds_run(out_dir):
         return
     if overwrite:
         clear_run(out_dir)

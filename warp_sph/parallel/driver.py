@@ -44,11 +44,12 @@ class DistributedSimulation(Simulation):
     """Simulation(scene, device, out_dir, ...) on the ranks of `comm` (default MPI.COMM_WORLD).
 
     rebalance_every: steps between load balances (slab boundaries moved to the particle-count quantiles; 0 never).
-    halo_width: override of the ghost-layer width [m] for experiments (decomposition.halo_width is the safe one)."""
+    halo_width: override of the ghost-layer width [m] for experiments (decomposition.halo_width is the safe one).
+    option_names: as Simulation's (how the messages spell the options)."""
 
     def __init__(self, scene, device="cpu", out_dir=None, quiet=False, restart=None, check_every=20,
                  progress_interval=2.0, performance=None, capacity=None, comm=None, rebalance_every=20,
-                 halo_width=None):
+                 halo_width=None, option_names=None):
         self.comm = comm if comm is not None else mpi.world()
         self.is_root = self.comm.rank == 0
         if restart is not None:
@@ -82,7 +83,9 @@ class DistributedSimulation(Simulation):
         guard = CollectiveGuard(self.comm, lambda: self.snapshot_files[-1] if self.snapshot_files else None)
         super().__init__(local_pset, device=rank_device(device, self.comm), out_dir=out_dir if self.is_root else None,
                          quiet=quiet or not self.is_root, check_every=check_every,
-                         progress_interval=progress_interval, performance=perf, capacity=capacity, guard=guard)
+                         progress_interval=progress_interval, performance=perf, capacity=capacity, guard=guard,
+                         option_names=option_names)
+        self.writes_snapshots = out_dir is not None  # by rank 0, for all: the output limits are checked on every rank
         self.halo.attach(self.solver)
         self.scene, self.pset, self._n_fluid = scene, pset, pset.n_fluid  # the global ones (metrics, summary)
         self.local_pset = local_pset
