@@ -14,8 +14,9 @@ from warp_sph.kernels.enums import Kind, SurfaceClass
 from .errors import CapacityError, ConfigError, SimulationBlowUp, WarpSPHError
 from .lattice import lattice_box
 from .model import Model, Phase
+from .particle_set import ParticleSet
 from .performance import Performance
-from .scene import ParticleSet, Scene
+from .scene import Scene
 from .simulation import Simulation
 
 __all__ = ["Model", "Phase", "Performance", "Scene", "ParticleSet", "lattice_box", "Simulation", "Kind", "SurfaceClass", "CapacityError", "ConfigError", "SimulationBlowUp", "WarpSPHError"]

@@ -21,3 +21,8 @@ def lattice_box(lo, hi, dx, dim):
         X, Y, Z = np.meshgrid(*axes, indexing="ij")
         pts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)
     return pts
+
+
+def lattice_count(lo, hi, dx, dim) -> int:
+    """How many points lattice_box(lo, hi, dx, dim) holds (computed without building them)."""
+    return int(np.prod([math.floor((hi[a] - lo[a]) / dx + 1e-6) for a in range(dim)], dtype=float))

@@ -18,7 +18,7 @@ import numpy as np
 from .errors import ConfigError
 from .model import Model
 from .open_boundary import OpenBoundary
-from .scene import ParticleSet
+from .particle_set import ParticleSet
 
 FORMAT_VERSION = 1
 

@@ -3,4 +3,5 @@ import sys
 
 from .entry import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not when a walk of the package imports it
+    sys.exit(main())
