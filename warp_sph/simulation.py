@@ -5,6 +5,7 @@ What a run needs beside the loop lives in its own module, and Simulation only co
     resolve.py    c0, dt limits of the model   run_guard.py backup, blow-up check and replay, last_good.h5
     snapshot.py   the snapshot's field table   sinks.py     where snapshots go (HDF5 + XDMF, metrics, callback)
     summary.py    summary.json                 run_rules.py the rules of a run (folder options, resume, limits)
+    state_snapshot.py  the snapshot of the Solver's state, from the field table
 The CLI attaches further sinks (the USD writer) with attach(); the MPI driver (parallel/driver.py) passes a
 collective guard."""
 from __future__ import annotations
@@ -19,7 +20,6 @@ import warnings
 import numpy as np
 import warp as wp
 
-from warp_sph.kernels.enums import Kind
 from warp_sph.kernels.integrate import TARGET_TOL
 
 from . import run_rules
@@ -29,15 +29,15 @@ from .io.atomic import ensure_dir, remove_stale_temporaries
 from .io.hdf5 import write_snapshot
 from .io.run_dir import CHECKPOINT, RunLock, check_out_dir, check_restart_folder, latest_restart_point
 from .model import Model
+from .particle_set import ParticleSet
 from .performance import Performance
-from .post.diagnostics import snapshot_diagnostics
 from .resolve import check_fixed_dt, check_initial_mach, resolve
 from .restart import load_restart, previous_summary
 from .run_guard import RunGuard
-from .scene import ParticleSet, Scene
+from .scene import Scene
 from .sinks import CallbackSink, Hdf5Sink, MetricsSink, SummarySink
-from .snapshot import FIELDS
 from .solver import Solver
+from .state_snapshot import state_snapshot
 from .summary import run_summary, write_summary_json
 
 
@@ -494,43 +494,8 @@ class Simulation:
         output at millions of particles) where only sums over the particles are wanted."""
         if order not in ("id", "solver"):
             raise ConfigError(f"snapshot: order must be 'id' or 'solver', got {order!r}")
-        with wp.ScopedDevice(self.device):
-            self.solver.refresh()
-        st, sc, ps = self.solver.state, self.solver.scratch, self.pset
-        dim, n = ps.dim, st.n
-        if order == "id":
-            idx = np.argsort(st.id.numpy()[:n], kind="stable")  # back to the ParticleSet's (id) order
-            get = lambda a: a.numpy()[:n][idx]  # noqa: E731
-        else:
-            idx = slice(None)
-            get = lambda a: a.numpy()[:n].copy()  # noqa: E731  (on the CPU a.numpy() is the device memory itself)
-        snap = {"time": self._time, "step": self._step, "dim": dim, "dx": ps.dx, "h": ps.h, "scene": ps.name,
-                "domain_lo": ps.domain_lo, "domain_hi": ps.domain_hi, "period": ps.period, "gravity": ps.gravity,
-                "n_fluid": self._n_fluid, "n_wall": ps.n_wall}
-        x = get(st.x)
-        fluid = get(st.kind) == Kind.FLUID
-        with wp.ScopedDevice(self.device):
-            derived = snapshot_diagnostics(self.solver, idx)  # Q, vorticity, velocity gradient (kernels/post.py)
-        derived["x"], derived["x_full"] = x[:, :dim].copy(), x
-        rho0 = np.array([c[0] for c in self.resolved.phases])
-        for spec in FIELDS:
-            if spec.written_by == "post" or (spec.written_by == "open" and not self.solver.open):
-                continue
-            if spec.source == "derived":
-                a = derived[spec.name] if spec.name != "rho" else None
-            else:
-                holder, name = spec.source.split(".")
-                a = get(getattr(st if holder == "state" else sc, name))
-                if len(spec.shape) > 1 and spec.shape[1] == "dim":
-                    a = a[:, :dim].copy()
-                if spec.fluid_only:  # 0 at wall particles, whose scratch entries the passes never write
-                    a[~fluid] = 0
-            snap[spec.name] = a
-        snap["rho"] = rho0[snap["phase"]] + snap["rho_perturbation"].astype(np.float64)
-        if self.solver.open:
-            snap["open_boundaries"] = json.dumps([ob.to_dict() for ob in ps.open_boundaries])
-            snap.update(self.ob_totals)
-        return snap
+        return state_snapshot(self.solver, self.device, self.pset, order, self._time, self._step, self._n_fluid,
+                              self.resolved.phases, self.ob_totals)
 
     def save(self, path):
         """Write the current state to `path` (an HDF5 snapshot a restart can continue from)."""

@@ -83,7 +83,7 @@ def test_coincident_particles_are_refused_naming_them():
 
 def test_sigterm_during_post_says_what_is_left(tmp_path):
     code = ("import os, signal, sys\n"
-            "import warp_sph.render.post as post\n"
+            "import warp_sph.render.post_run as post\n"
             "from warp_sph import cli\n"
             "post.post_run = lambda *a, **k: os.kill(os.getpid(), signal.SIGTERM)\n"
             f"sys.exit(cli.main(['post', {str(tmp_path)!r}, '--device', 'cpu', '--ftle', '0.01']))\n")

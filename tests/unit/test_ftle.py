@@ -1,4 +1,4 @@
-"""FTLE of the particles' flow map (warp_sph/post/ftle.py, kernels/ftle.py; Sun et al. 2016 CMAME) against flows whose
+"""FTLE of the particles' flow map (warp_sph/post/flow_map.py, kernels/ftle.py; Sun et al. 2016 CMAME) against flows whose
 FTLE is known in closed form.  No solver: particles on a lattice at t0, moved by the exact flow map to t0 + T, the
 two snapshot dicts built directly.
 
@@ -23,7 +23,7 @@ from warp_sph import Kind
 wp.init()
 
 from warp_sph.errors import ConfigError  # noqa: E402
-from warp_sph.post.ftle import flow_map_gradient, ftle_between  # noqa: E402
+from warp_sph.post.flow_map import flow_map_gradient, ftle_between  # noqa: E402
 
 DX = 0.01
 
@@ -294,7 +294,7 @@ def test_ftle_iso_surface_of_a_shear_layer(tmp_path):
     # 0.3 dx of the planes.  The mesh is written as USD and read back.
     from pxr import Usd, UsdGeom
 
-    from warp_sph.render.ftle import ftle_surface, write_mesh_usd
+    from warp_sph.render.ftle_surfaces import ftle_surface, write_mesh_usd
 
     dim, n, T, c = 3, 16, 1.0, 40.0
     x = lattice(dim, n)

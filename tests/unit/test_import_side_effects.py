@@ -38,7 +38,7 @@ print(json.dumps({k: [before.get(k), after.get(k)] for k in sorted(set(before) |
 """
 
 # the optional packages: the USD writer (warp_sph.render.usd) is the one module that needs pxr to import; the CLI and
-# render.post import it where --usd asks for it
+# render.post_run import it where --usd asks for it
 OPTIONAL = ("pxr", "matplotlib", "mpi4py")
 NEEDS_PXR = ("warp_sph.render.usd",)
 

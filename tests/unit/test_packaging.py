@@ -106,7 +106,7 @@ def test_wheel_installs_non_editable_and_runs(tmp_path):
     py = venv / "bin" / "python"
     _see_system_packages(py)
     call(py, "-m", "pip", "install", "--no-deps", "--no-index", "-q", wheel)
-    where = call(py, "-c", "import warp_sph, warp_sph.post.ftle, warp_sph.render.views; print(warp_sph.__file__)",
+    where = call(py, "-c", "import warp_sph, warp_sph.post.flow_map, warp_sph.render.views; print(warp_sph.__file__)",
                  cwd=work)
     assert where.strip().startswith(str(venv)), where  # the wheel's copy, not a source tree's
     call(venv / "bin" / "warp-sph", "run", "dam_break_2d", "--device", "cpu", "--resolution", "10", "--t-end",

@@ -117,7 +117,7 @@ def test_four_views_hdf5_and_pictures(run_dirs, tmp_path):
 def test_four_views_from_usd_stage(run_dirs, tmp_path):
     import shutil
 
-    from warp_sph.render.post import post_run
+    from warp_sph.render.post_run import post_run
 
     d = str(tmp_path / "run")
     shutil.copytree(run_dirs["two"], d)

@@ -51,7 +51,7 @@ def test_the_hdf5_docstring_is_generated_from_the_table():
 
 def test_the_field_list_appears_once():
     """No literal tuple/list/set outside snapshot.py names six or more snapshot fields (a copy of the table; a
-    module naming the few fields it reads, e.g. post/ftle.py, is not one)."""
+    module naming the few fields it reads, e.g. post/flow_map.py, is not one)."""
     names = set(FIELD)
     copies = []
     for path in _py_files():

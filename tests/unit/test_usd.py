@@ -256,7 +256,7 @@ def test_post_fills_diagnostics_of_old_snapshots(run_dir):
 def test_post_says_when_the_q_level_meets_no_flow(run_dir, capsys):
     """`post --usd` with a Q level above every particle's Q (the default 200 1/s^2 is the davinci_jet's) says so and
     names the largest Q of the fluid over the frames; a level that the flow crosses draws faces and says nothing."""
-    from warp_sph.render.post import post_run
+    from warp_sph.render.post_run import post_run
 
     work = os.path.join(run_dir, "post_q")
     shutil.rmtree(work, ignore_errors=True)

@@ -28,7 +28,7 @@ def cmd_list(args) -> int:
 
 
 def cmd_post(args) -> int:
-    from warp_sph.render.post import post_run
+    from warp_sph.render.post_run import post_run
 
     every = positive("--every", args.every)
     if not isinstance(every, int):

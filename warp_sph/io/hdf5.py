@@ -1,7 +1,7 @@
 """HDF5 snapshots, written atomically (temporary file in the same folder, then os.replace).
 
 Schema (format_version 1): one file per output time; its datasets and attributes are the table of
-warp_sph/snapshot.py (FIELDS, ATTRS), appended below.  `warp-sph post --ftle T` (render/ftle.py) adds ftle or
+warp_sph/snapshot.py (FIELDS, ATTRS), appended below.  `warp-sph post --ftle T` (render/ftle_surfaces.py) adds ftle or
 ftle_backward with the attribute ftle_window / ftle_backward_window.  A run also writes what a restart or resume
 continues with (output_every, t_end, dt_last, dt_last_nonzero, next_id, scene_arguments); checkpoint.h5, the restart
 file of a run stopped at its wall limit, is a snapshot of this schema too.

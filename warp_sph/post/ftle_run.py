@@ -1,11 +1,11 @@
 """The FTLE over a run's snapshots (``warp-sph post RUN_DIR --ftle T``): pairs each chosen snapshot at t0 with the
-one nearest t0 + T and adds the per-particle FTLE to it (warp_sph/post/ftle.py).
+one nearest t0 + T and adds the per-particle FTLE to it (warp_sph/post/flow_map.py).
 
 For each chosen snapshot at t0 the snapshot nearest t0 + T (within half an output interval) gives the flow map; the
 snapshot at t0 gets the dataset `ftle` [1/s] (T > 0) or `ftle_backward` (T < 0), NaN where undefined, and the
 attribute `ftle_window` / `ftle_backward_window` = the actual t1 - t0 [s]; rewritten atomically (write_snapshot).
 Snapshots without a partner (the last ones of a run for T > 0) are left as they are.  Drawing the FTLE (its
-iso-surface as USD) is the renderer's: render/ftle.py passes it in as on_frame."""
+iso-surface as USD) is the renderer's: render/ftle_surfaces.py passes it in as on_frame."""
 from __future__ import annotations
 
 import json
@@ -18,7 +18,7 @@ from warp_sph.errors import ConfigError
 from warp_sph.io.hdf5 import read_snapshot, write_snapshot
 from warp_sph.io.run_dir import snapshot_paths
 
-from .ftle import ftle_between
+from .flow_map import ftle_between
 
 
 def dataset_name(window: float) -> str:

@@ -1,7 +1,7 @@
 """Particle -> grid sampling (SPH interpolation of a snapshot's fields on grid nodes and points; kernels/post.py).
 
 Physics of post-processing, below the renderer: iso-surfaces (render/iso.py), slices (render/slices.py) and the FTLE
-iso-surface (render/ftle.py) draw from these samples.  Fields at a node x: Q and |u| Shepard-normalised,
+iso-surface (render/ftle_surfaces.py) draw from these samples.  Fields at a node x: Q and |u| Shepard-normalised,
 sum_j f_j W V_j / sum_j W V_j (0 where sum_j W V_j < 1/2, i.e. outside the fluid), and the colour function
 c = sum_water W V / max(sum W V, 1): the water fraction inside the fluid, the plain kernel sum at a free surface
 (c = 1/2 there).  Periodic axes: the particles' images within one support of a periodic face complete the sums.

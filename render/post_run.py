@@ -3,7 +3,7 @@
 For every N-th snapshot: the vortex diagnostics (Q, vorticity; recomputed where the snapshot lacks them or on
 request), then with usd=True the iso-surfaces and one USD frame (render/usd.py); always the XDMF3 sidecar.
 Without usd, snapshots that lack Q / vorticity get them added (rewritten atomically).  With ftle = T [s] the chosen
-snapshots also get the FTLE over the window T (warp_sph/post/ftle_run.py, its iso-surfaces render/ftle.py; T < 0:
+snapshots also get the FTLE over the window T (warp_sph/post/ftle_run.py, its iso-surfaces render/ftle_surfaces.py; T < 0:
 backward).  The command's driver: above io and warp_sph.post, whose physics it calls."""
 from __future__ import annotations
 
@@ -85,7 +85,7 @@ def post_run(run_dir, q_iso=200.0, usd=False, every=1, device="cpu", fmt="usdc",
                       f"{s['bytes'] / 1e6:.3g} MB, {s['surfaces_s'] + s['usd_s']:.3g} s", flush=True)
     ftle_out = {}
     if ftle is not None:
-        from .ftle import ftle_run
+        from .ftle_surfaces import ftle_run
 
         ftle_out = ftle_run(run_dir, ftle, paths, device=device, iso=ftle_iso, spacing=grid_spacing, quiet=quiet)
     xdmf = XdmfWriter(run_dir).write()
