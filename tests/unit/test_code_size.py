@@ -7,8 +7,6 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 FOLDERS = ("kernels", "warp_sph")
 MAX_FUNCTION_LINES = 150
 MAX_MODULE_LINES = 600
-# being split: the command line, the scene builder and the run loop
-BEING_SPLIT = {"warp_sph/cli.py", "warp_sph/scene.py", "warp_sph/simulation.py"}
 
 
 def _sources():
@@ -29,8 +27,6 @@ def test_the_walk_finds_the_packages():
 def test_no_function_longer_than_150_lines():
     long = []
     for rel, path in _sources():
-        if rel in BEING_SPLIT:
-            continue
         tree = ast.parse(open(path, encoding="utf-8").read(), path)
         for node in ast.walk(tree):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
@@ -43,8 +39,6 @@ def test_no_function_longer_than_150_lines():
 def test_no_module_longer_than_600_lines():
     long = []
     for rel, path in _sources():
-        if rel in BEING_SPLIT:
-            continue
         with open(path, encoding="utf-8") as f:
             n = sum(1 for _ in f)
         if n > MAX_MODULE_LINES:

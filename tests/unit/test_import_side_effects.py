@@ -38,7 +38,7 @@ print(json.dumps({k: [before.get(k), after.get(k)] for k in sorted(set(before) |
 """
 
 # the optional packages: the USD writer (warp_sph.render.usd) is the one module that needs pxr to import; the CLI and
-# render.post import it where --usd asks for it
+# render.post_run import it where --usd asks for it
 OPTIONAL = ("pxr", "matplotlib", "mpi4py")
 NEEDS_PXR = ("warp_sph.render.usd",)
 
@@ -74,8 +74,9 @@ def test_kernels_of_the_package_are_forward_only():
     from warp._src.context import user_modules
 
     import warp_sph as ws
+    from warp_sph import scenes
 
-    sim = ws.Simulation(ws.scenes.load("dam_break_2d", resolution=6), device="cpu")
+    sim = ws.Simulation(scenes.load("dam_break_2d", resolution=6), device="cpu")
     sim.advance(1)
     ours = []
     for module in list(user_modules.values()):
