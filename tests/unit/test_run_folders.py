@@ -77,6 +77,19 @@ def test_overwrite_keeps_folders_it_did_not_write(tmp_path, capsys):
     assert _snapshots(tmp_path) == ["snapshot_00000.h5", "snapshot_00001.h5"]
 
 
+@pytest.mark.parametrize("bad, needle", [(["--set", "nonsense=3"], "nonsense"), (["--set", "C_S=-1"], "C_S"),
+                                         (["--set", "a=-2"], "a=-2"), (["--perf", "foo=1"], "foo"),
+                                         (["--output-every", "-1"], "--output-every"),
+                                         (["--resolution", "0"], "--resolution")])
+def test_overwrite_with_a_bad_option_deletes_nothing(tmp_path, capsys, bad, needle):
+    """--overwrite replaces a run only with one that can start: an option refused deletes nothing first."""
+    _run(capsys, tmp_path)
+    before = sorted(os.listdir(tmp_path))
+    rc, _, err = run_cli(capsys, "run", *DAM, *SERIES, "--t-end", "0.002", "--out", str(tmp_path), "--overwrite", *bad)
+    assert rc == 2 and needle in err and _one_line(err), err
+    assert sorted(os.listdir(tmp_path)) == before
+
+
 def test_render_folder_alone_is_no_run(tmp_path, capsys):
     (tmp_path / "render").mkdir()
     _run(capsys, tmp_path, "0.001")  # no --overwrite needed

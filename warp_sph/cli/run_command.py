@@ -40,12 +40,28 @@ def cmd_run(args) -> int:
     wall_limit = positive("--wall-limit", args.wall_limit) if args.wall_limit is not None else None
     if args.device is not None:
         resolve_device(args.device)  # an unknown or absent device, before anything is written
+    if args.overwrite:
+        _check_arguments(args)  # a bad --set or value refused before --overwrite deletes anything
     lock = _on_root(lambda: _take_folder(args, out_dir))
     try:
         return _run_in(args, out_dir, wall_limit)
     finally:
         if lock is not None:
             lock.release()
+
+
+def _check_arguments(args):
+    """The options that need no run folder, checked as _run_in will read them (ConfigError naming the option); a new
+    run (no --restart) also builds its scene's model and parameters."""
+    model_over, params = split_settings(args.scene, args.set)
+    performance_settings(args.perf)
+    for opt, value in (("--t-end", args.t_end), ("--output-every", args.output_every)):
+        if value is not None:
+            positive(opt, value)
+    _capacity(args.capacity)
+    resolution = positive("--resolution", args.resolution) if args.resolution is not None else None
+    if args.restart is None:
+        _load_scene(args.scene, resolution, model_over, params)
 
 
 def _take_folder(args, out_dir):
