@@ -54,7 +54,9 @@ def build(resolution=None, model_overrides=None, phases=1, H_J=0.4, U=1.5, depth
     # acoustic Courant 1.5 (docs/decisions/011-acoustic-courant-1.5-for-the-jet.md; the seed's dt implies 1.3-1.5):
     # the jet-impact proxy (benchmarks/studies/nu_delta_jet_proxy.py), the 2D dam break and the hydrostatic tank to
     # t sqrt(g/H) = 100 gave the same results at 1.5 as at 1.0
-    kw = dict(c0=c0, U_max=U_max, C_delta=6.0, C_S=0.18, mu=1.0e-3, cfl_acoustic=1.5)
+    # the paper's delta-LES-SPH, kept here to reproduce it (decision 020: the product default is C_S = 0, h = 2 dx):
+    # Smagorinsky C_S = 0.18 with l = R = 3 dx (h = 1.5 dx), C_delta = 6
+    kw = dict(c0=c0, U_max=U_max, C_delta=6.0, C_S=0.18, h_factor=1.5, mu=1.0e-3, cfl_acoustic=1.5)
     if phases == 2:
         kw.update(phases=(ws.Phase(name="air", rho0=1.2, gamma=1.4, mu=1.8e-5),), interface_epsilon=epsilon)
     kw.update(model_overrides or {})

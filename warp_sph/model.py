@@ -25,6 +25,7 @@ INTEGRATORS = {"rk4": 4, "rk2": 2, "euler": 1}
 # rk2: 1.0 blew up the hydrostatic tank once the nu^delta cap (docs/decisions/001-nu-delta-cap.md) stopped the delta
 # limit from binding (docs/decisions/016-rk2-courant-0.5.md)
 CFL_ACOUSTIC_MAX = {"rk4": 2.0, "rk2": 0.5, "euler": 0.5}
+H_FACTOR_DEFAULT = 2.0  # h / dx in 2D and 3D (decision 020)
 H_FACTOR_MIN = 1.0  # h >= dx: below it the Wendland C2 support (2h) holds too few neighbours (2D: < 12) for the sums
 
 
@@ -78,7 +79,8 @@ class Model:
     c0: float | None = None  # speed of sound; scenes set it from 10 max(U, sqrt(gH)) (docs/model.md#sound-speed)
     gamma: float = 7.0
     mu: float = 0.0  # dynamic viscosity [Pa s]
-    # kernel (docs/model.md#kernel): h = h_factor dx; default 2.0 in 2D (R = 4 dx), 1.5 in 3D (R = 3 dx)
+    # kernel (docs/model.md#kernel): h = h_factor dx; default 2.0 (R = 4 dx) in 2D and 3D (decision 020; the paper's
+    # 3D runs: 1.5, R = 3 dx, which the davinci_jet scene sets)
     h_factor: float | None = None
     # density diffusion (docs/model.md#density-diffusion): "les" (eq. 3), "classical" (delta h c0, Antuono 2012),
     # "molteni" (delta h c0 with the un-renormalised psi_ji = 2 (rho_j - rho_i) r_ji/|r_ji|^2 of Molteni & Colagrossi
@@ -87,7 +89,7 @@ class Model:
     delta: float = 0.1  # classical delta
     kappa_psi: float = 2.0  # factor of psi_ji (docs/model.md#density-diffusion)
     C_delta: float = 6.0  # nu^delta = (C_delta l)^2 ||D||
-    C_S: float = 0.18  # Smagorinsky constant; 0 switches mu^T off
+    C_S: float = 0.0  # Smagorinsky constant; 0 (the default, decision 020) switches mu^T off; the paper: 0.18
     # subgrid model of mu^T = rho0 (C l)^2 D_sgs: "smagorinsky" (seed eq. 4: D_sgs = ||D||, C = C_S) or "sigma"
     # (Nicoud et al. 2011: D_sgs from the singular values of grad u, C = C_sigma; zero in 2D flows, pure shear and
     # solid rotation, so a laminar flow the particles resolve keeps its viscosity).  C_sigma = 1.5: Nicoud's 1.35
@@ -221,7 +223,7 @@ class Model:
         positive("h_factor", allow_none=True)
         if self.h_factor is not None and self.h_factor < H_FACTOR_MIN:
             raise ConfigError(f"Model.h_factor={self.h_factor} gives a kernel support 2h = {2 * self.h_factor:g} dx: too few "
-                              f"neighbours for the SPH sums (minimum {H_FACTOR_MIN}; default 2.0 in 2D, 1.5 in 3D)")
+                              f"neighbours for the SPH sums (minimum {H_FACTOR_MIN}; default {H_FACTOR_DEFAULT})")
         positive("U_max", allow_none=True)
         positive("les_length", allow_none=True)
         positive("delta_length_dx", allow_none=True)
@@ -371,7 +373,7 @@ class Model:
         return out
 
     def smoothing_length(self, dim: int, dx: float) -> float:
-        f = self.h_factor if self.h_factor is not None else (2.0 if dim == 2 else 1.5)
+        f = self.h_factor if self.h_factor is not None else H_FACTOR_DEFAULT
         return f * dx
 
 

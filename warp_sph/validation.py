@@ -99,14 +99,14 @@ def hydrostatic(device="cpu", quick=False, model=None, resolution=None, t_nondim
 
 
 # ----------------------------------------------------------------------- Taylor-Green (docs/validation.md#taylor-green)
-def taylor_green(device="cpu", quick=False, model=None, resolution=None, t_end=1.0, les=False):
+def taylor_green(device="cpu", quick=False, model=None, resolution=None, t_end=1.0, les=False, Re=100.0):
     """max|u| decay against exp(-8 pi^2 t / Re) at t = 1.  les=False: classical delta, C_S = 0 (acceptance);
-    les=True: the delta-LES-SPH defaults, whose excess decay is reported."""
+    les=True: the model defaults (LES delta-term; no mu^T since decision 020) with `model` on top, reported."""
     res = resolution or (64 if not quick else 48)
     over = {} if les else {"density_diffusion": "classical", "C_S": 0.0}
     over.update(model or {})
     t0 = time.perf_counter()
-    scene = scenes.load("taylor_green_2d", resolution=res, model=over)
+    scene = scenes.load("taylor_green_2d", resolution=res, model=over, Re=Re)
     sim = _run(scene, device, t_end, t_end / 4)
     last = sim.metrics_history[-1]
     lam_min = min(m["lambda_min"] for m in sim.metrics_history)
@@ -115,7 +115,7 @@ def taylor_green(device="cpu", quick=False, model=None, resolution=None, t_end=1
         chk("|max|u|/exact - 1| at t_end", abs(last["decay_error"]), "<", 0.02)
         chk("L1 velocity error / U", last["l1_velocity_error"], "<", 0.02)
     chk("lambda_min (regular distribution)", lam_min, ">", 0.9)
-    metrics = {"resolution": res, "les": les, "decay_error": last["decay_error"],
+    metrics = {"resolution": res, "les": les, "Re": Re, "decay_error": last["decay_error"],
                "l1_velocity_error": last["l1_velocity_error"], "lambda_min": lam_min,
                "max_speed": last["max_speed"], "max_speed_exact": last["max_speed_exact"]}
     return _result("taylor_green" + ("_les" if les else ""), chk, metrics, t0, sim)

@@ -9,8 +9,10 @@ For each resolution N (particles per side) and LES setting it runs scene taylor_
 (HiOCFD C3.5, Hillewaert 2013; docs/validation.md#tgv3d): eps_max = 1.28575e-2 at t = 8.97; acceptance (proposed): at
 128^3 eps_max within 15% and t(eps_max) within 0.5.  With --reference FILE (the workshop's spectral_Re1600_512.gdiag: t,
 E_k, -dE/dt, enstrophy) the relative L2 misfits of E_k(t) and eps(t) are added.
-LES "on": the delta-LES-SPH defaults (LES delta-term, Smagorinsky C_S = 0.18); "off": classical delta-SPH
-(delta = 0.1) and C_S = 0.  Writes OUT/tgv3d_<device>.json.
+Closures (--les): "default": the product defaults (decision 020: no mu^T, h = 2 dx, LES delta-term); "on": the
+paper's delta-LES-SPH (Smagorinsky C_S = 0.18, h = 1.5 dx: R = l = 3 dx); "off": classical delta-SPH (delta = 0.1),
+C_S = 0 at the paper's kernel; "sigma": Nicoud's sigma model for mu^T at the paper's kernel.  Writes
+OUT/tgv3d_<device>.json.
 """
 from __future__ import annotations
 
@@ -32,9 +34,11 @@ EPS_MAX_REF = 1.28575e-2  # the HiOCFD 512^3 spectral DNS (docs/validation.md#tg
 T_EPS_MAX_REF = 8.97
 EK0_REF = 0.125
 EPS0_REF = 0.75 / 1600.0  # nu <|omega|^2> at t = 0, from the initial field
-# "on": the delta-LES-SPH defaults; "off": classical delta-SPH without mu^T; "sigma": the defaults with Nicoud's sigma
-# model for mu^T (Model.sgs_model)
-LES = {"on": {}, "off": {"density_diffusion": "classical", "delta": 0.1, "C_S": 0.0}, "sigma": {"sgs_model": "sigma"}}
+# the closures of the study (docs/validation.md#tgv3d-laminar): the product default, the paper's delta-LES-SPH, and at
+# the paper's kernel (h = 1.5 dx) classical delta-SPH without mu^T and the sigma model
+PAPER = {"h_factor": 1.5, "C_S": 0.18}
+LES = {"default": {}, "on": PAPER, "off": {"h_factor": 1.5, "density_diffusion": "classical", "delta": 0.1, "C_S": 0.0},
+       "sigma": dict(PAPER, sgs_model="sigma")}
 
 
 def dissipation(t, e):
@@ -168,8 +172,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--device", default="cuda")
     ap.add_argument("--resolution", type=int, action="append", help="particles per side (repeatable; default 64)")
-    ap.add_argument("--les", choices=("on", "off", "sigma", "both", "all"), default="both",
-                    help="closure(s): on (defaults), off (classical delta, no mu^T), sigma, both = on+off, all")
+    ap.add_argument("--les", choices=("default", "on", "off", "sigma", "both", "all"), default="both",
+                    help="closure(s): default (the product's), on (the paper's delta-LES-SPH), off (classical delta, no "
+                    "mu^T), sigma, both = default+on, all")
     ap.add_argument("--t-end", type=float, default=20.0)
     ap.add_argument("--output-every", type=float, default=0.1)
     ap.add_argument("--reference", default=None, help="spectral_Re1600_512.gdiag (t, E_k, -dE/dt, enstrophy)")
@@ -185,7 +190,7 @@ def main(argv=None):
     os.makedirs(a.out, exist_ok=True)
     base = os.path.join(a.out, f"tgv3d_{dev.alias.split(':')[0]}")
     path = base + ".json"
-    closures = {"both": ("on", "off"), "all": ("on", "off", "sigma")}.get(a.les, (a.les,))
+    closures = {"both": ("default", "on"), "all": ("default", "on", "off", "sigma")}.get(a.les, (a.les,))
     runs = [(n, les) for n in (a.resolution or [64]) for les in closures]
     results = []
     if os.path.exists(path):  # earlier runs (other resolutions / LES settings) are kept, each with its card

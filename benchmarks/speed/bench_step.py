@@ -1,4 +1,6 @@
-"""Time the full delta-LES-SPH RK4 step on `dam_break_3d` at several particle counts.
+"""Time the full delta-LES-SPH RK4 step on `dam_break_3d` at several particle counts, with the paper's scheme (the
+davinci_jet model: Smagorinsky C_S = 0.18, h = 1.5 dx, R = 3 dx; the product default since decision 020 is C_S = 0,
+h = 2 dx, which --set h_factor=2 --set C_S=0 times); --set overrides it.
 
     python benchmarks/speed/bench_step.py --device cuda [--sizes 1e6,8e6,27e6,50e6] [--steps 20] [--shuffle] [--paths ...]
         [--json out.json]
@@ -138,6 +140,10 @@ def array_bytes(solver):
     return total
 
 
+# the scheme of the paper's run, whose speed this benchmark projects (docs/performance.md)
+PAPER_SCHEME = {"h_factor": 1.5, "C_S": 0.18}
+
+
 def build_pset(n_target, model=None, shuffle=False):
     pset = scenes.load("dam_break_3d", resolution=resolution_for(n_target), model=model).build()
     if shuffle:  # a well-mixed particle order, as after a long run, instead of the lattice order of a fresh scene
@@ -224,7 +230,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     from warp_sph.model import model_settings
 
-    model = model_settings(a.set)
+    model = dict(PAPER_SCHEME, **model_settings(a.set))
     dev = resolve_device(a.device)
     rows = []
     paths = a.paths.split(",")

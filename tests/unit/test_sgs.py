@@ -65,11 +65,21 @@ def test_model_refuses_an_unknown_sgs_model():
         ws.Model(sgs_model="vreman")
     with pytest.raises(ws.ConfigError, match="C_sigma"):
         ws.Model(sgs_model="sigma", C_sigma=-1.0)
-    assert ws.Model(sgs_model="sigma").sgs_constant() == 1.5 and ws.Model().sgs_constant() == 0.18
+    assert ws.Model(sgs_model="sigma").sgs_constant() == 1.5 and ws.Model().sgs_constant() == 0.0
+    assert ws.Model(C_S=0.18).sgs_constant() == 0.18
+
+
+@pytest.mark.parametrize("Re", [100.0, 1000.0])
+def test_taylor_green_64_decays_as_the_analytic_vortex_with_the_defaults(Re):
+    """The product defaults (no mu^T, decision 020) within 3% of exp(-8 pi^2 t / Re) at t = 1 on 64^2 particles; the
+    paper's Smagorinsky term misses by 5.9% at Re = 100 (docs/validation.md#laminar-closure)."""
+    r = V.taylor_green(device="cpu", resolution=64, les=True, Re=Re)
+    err = r["metrics"]["decay_error"]
+    assert abs(err) < 0.03, f"decay error {err:+.4f} at t = 1, Re = {Re:g}"
 
 
 def test_taylor_green_64_decays_as_the_analytic_vortex_with_the_sigma_model():
-    # the delta-LES-SPH defaults otherwise (LES delta term, l = R): only mu^T's closure changes
+    # the defaults otherwise (LES delta term, l = R): mu^T from the sigma model at C_sigma = 1.5
     r = V.taylor_green(device="cpu", resolution=64, model={"sgs_model": "sigma"}, les=True)
     err = r["metrics"]["decay_error"]
     assert abs(err) < 0.03, f"decay error {err:+.4f} at t = 1 with the sigma model"
