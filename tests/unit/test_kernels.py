@@ -381,7 +381,7 @@ def _periodic_scene(dim, n_per_side, periodic_y=True):
 @pytest.mark.parametrize("dim,n_side", [(2, 20), (3, 10)])
 def test_solver_renormalisation_uniform_periodic(dim, n_side):
     pset = _periodic_scene(dim, n_side)
-    assert pset.h == pytest.approx((2.0 if dim == 2 else 1.5) * pset.dx)
+    assert pset.h == pytest.approx(2.0 * pset.dx)  # the default kernel in 2D and 3D (decision 020)
     assert pset.n == n_side**dim
     s = _solver(pset)
     s.evaluate(reduce_stats=False)

@@ -45,7 +45,9 @@ CASES = {
     # ~100 particles: measured 3.3e-5 (one particle, the final classes identical) against 2.0e-6 with the lambda
     # band.  The decomposition is checked with the band that depends on the particle alone.
     "3d": dict(scene="dam_break_3d", resolution=10, t_end=0.175,
-               sets=["column=0.4,0.15,0.3", "tank=0.8,0.15,0.4", "surface_band=lambda"], tol_dx=5e-3, tol_rho=1e-5),
+               # h = 1.5 dx (the paper's 3D kernel): four slabs of this thin tank are each one support radius wide
+               sets=["column=0.4,0.15,0.3", "tank=0.8,0.15,0.4", "surface_band=lambda", "h_factor=1.5"], tol_dx=5e-3,
+               tol_rho=1e-5),
 }
 
 
@@ -83,7 +85,8 @@ def serial(tmp_path_factory):
         r = _run(1, case, out)
         assert r.returncode == 0, r.stderr
         runs[case] = _final(out)
-        assert 90 <= int(runs[case]["step"]) <= 130, runs[case]["step"]
+        # the tolerances were measured over ~75-110 steps (the step count depends on the model defaults)
+        assert 60 <= int(runs[case]["step"]) <= 130, runs[case]["step"]
     return runs
 
 

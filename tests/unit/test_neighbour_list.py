@@ -111,8 +111,8 @@ def test_default_list_size_and_memory():
     sim = ws.Simulation(scenes.load("dam_break_3d", resolution=8), device="cpu", quiet=True,
                         performance=ws.Performance(neighbour_list=True))
     nl = sim.solver.nlist
-    # 3D, R = 3 dx, s = 0.1 R: 4/3 pi 3.3^3 = 150 lattice points, x 1.3 + 8
-    assert nl.max_n == 204 and nl.idx.dtype == wp.int32
+    # 3D, R = 4 dx (h = 2 dx, decision 020), s = 0.1 R: 4/3 pi 4.4^3 = 357 lattice points, x 1.3 + 8
+    assert nl.max_n == 472 and nl.idx.dtype == wp.int32
     assert nl.idx.shape[1:] == (nl.max_n, 32)
     # the list costs 4 B per slot and particle (plus count and the build positions)
     assert nl.nbytes / sim.solver.capacity < 4 * nl.max_n + 32

@@ -44,7 +44,7 @@ def run_dirs(tmp_path_factory):
     """{"single": 3D single-phase, "two": the same with phase 1 above z = 0.3, "flat": 2D} run folders."""
     base = tmp_path_factory.mktemp("render_runs")
     dx = 0.05
-    sc = ws.Scene(dim=3, dx=dx, gravity=(0, 0, -9.81), model=ws.Model(c0=20.0, U_max=2.0), name="vortex_box")
+    sc = ws.Scene(dim=3, dx=dx, gravity=(0, 0, -9.81), model=ws.Model(c0=20.0, U_max=2.0, h_factor=1.5), name="vortex_box")
     sc.add_fluid_box((0, 0, 0), (0.6, 0.4, 0.4), velocity=_vortex(np.array([0.3, 0.2, 0.2])))
     sc.add_wall_box((0, 0, 0), (0.6, 0.4, 0.6))
     sc.set_domain((-0.3, -0.3, -0.3), (0.9, 0.7, 0.9))

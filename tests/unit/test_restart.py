@@ -135,12 +135,12 @@ def test_cli_restart_matches_straight_run(tmp_path, capsys, alarm):
 
     # --set on a restart changes the snapshot's model (and says so); the result differs from the straight run
     assert cli.main(["run", "dam_break_2d", *common[:-1], "--t-end", "0.002", "--out", str(tmp_path / "d"),
-                     "--restart", snap1, "--set", "C_S=0"]) == 0
+                     "--restart", snap1, "--set", "C_S=0.18"]) == 0
     out, _ = capsys.readouterr()
-    assert "model stored in the snapshot" in out and "C_S=0" in out
+    assert "model stored in the snapshot" in out and "C_S=0.18" in out
     summary = json.loads((tmp_path / "d" / "summary.json").read_text())
-    assert summary["model"]["C_S"] == 0.0
-    assert json.loads((tmp_path / "b" / "summary.json").read_text())["model"]["C_S"] > 0.0
+    assert summary["model"]["C_S"] == 0.18
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["model"]["C_S"] == 0.0
 
 
 def test_restart_model_changes_only_with_a_restart(tmp_path):

@@ -88,7 +88,7 @@ def test_cli_run_in_three_pieces_equals_the_uninterrupted_run(tmp_path, capsys, 
     assert {f: os.path.getmtime(os.path.join(b, f)) for f in os.listdir(b)} == before
 
     # a change of the run's scene, resolution, parameters, model or output times is refused, naming it
-    for extra, needle in ((["--set", "C_S=0"], "C_S"), (["--set", "tank_length=4"], "tank_length"),
+    for extra, needle in ((["--set", "C_S=0.1"], "C_S"), (["--set", "tank_length=4"], "tank_length"),
                           (["--resolution", "20"], "--resolution"), (["--output-every", "0.001"], "--output-every")):
         rc, out, err = run_cli(capsys, "run", "dam_break_2d", "--device", "cpu", "--out", b, "--resume",
                                "--t-end", "0.008", *extra)
@@ -142,7 +142,7 @@ def test_api_resume_refuses_another_model_and_output_times(tmp_path, fake_clock)
     sim = _channel(tmp_path)
     sim.run(0.3, 0.1, wall_limit=2)
     assert sim.status == "wall_limit"
-    scene = scenes.load("channel_2d", resolution=8, model={"C_S": 0.0})
+    scene = scenes.load("channel_2d", resolution=8, model={"C_S": 0.1})
     with pytest.raises(ws.ConfigError, match="C_S"):
         ws.Simulation(scene, device="cpu", quiet=True, out_dir=str(tmp_path), resume=True)
     with pytest.raises(ws.ConfigError, match="output_every"):

@@ -25,10 +25,11 @@ def test_initial_state_matches_the_analytic_field(device):
     m16, m24 = _initial(16, device), _initial(24, device)
     for m in (m16, m24):
         assert m["E_k"] == pytest.approx(tgv3d.EK0_REF, rel=1e-4)  # the lattice samples sin^2 cos^2 cos^2 exactly
-    # 2 nu <zeta> from the SPH vorticity against nu <|omega|^2> = 0.75/Re, converging at second order (measured on
-    # the CPU: -24.5% at 16^3, -11.7% at 24^3, -6.8% at 32^3; the kernel smooths the k = 1 mode at h = 1.5 dx)
+    # 2 nu <zeta> from the SPH vorticity against nu <|omega|^2> = 0.75/Re, converging at second order: the kernel
+    # smooths the k = 1 mode by ~(h k)^2 (measured on the CPU at h = 1.5 dx: -24.5% at 16^3, -11.7% at 24^3, -6.8%
+    # at 32^3; at the default h = 2 dx: -39.3% / -19.8%, the (2/1.5)^2 = 1.78 times larger error)
     e16, e24 = (abs(m["eps_enstrophy"] / tgv3d.EPS0_REF - 1.0) for m in (m16, m24))
-    assert e24 < 0.15 and e16 / e24 > 1.8, (e16, e24)
+    assert e24 < 0.25 and e16 / e24 > 1.8, (e16, e24)
 
 
 @pytest.mark.parametrize("les", ["on", "off"])

@@ -15,7 +15,7 @@ def _poiseuille_3d(device, slip, n=10, H=0.1, nu=0.01, g=0.08):
     """Plates at z = 0 and z = H, n particles across; to t = 1.5 H^2/nu (the slowest mode decays by e^-15)."""
     dx = H / n
     U = g * H * H / (8.0 * nu)
-    model = ws.Model(rho0=1000.0, c0=10.0 * U, mu=1000.0 * nu, free_surface=False, U_max=U)
+    model = ws.Model(rho0=1000.0, c0=10.0 * U, mu=1000.0 * nu, free_surface=False, U_max=U, h_factor=1.5)
     scene = ws.Scene(3, dx, gravity=(g, 0.0, 0.0), model=model, name="poiseuille_3d_api")
     L = 6 * dx  # periodic lengths: twice the kernel support (3 dx)
     scene.add_fluid_box((0.0, 0.0, 0.0), (L, L, H))
