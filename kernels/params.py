@@ -21,7 +21,7 @@ class SPHParams:
     gravity: wp.vec3  # body force per unit mass
     nu_delta_coef: float  # (C_delta l_delta)^2  (docs/model.md#density-diffusion; l_delta = delta_length_dx dx, else l)
     nu_delta_max: float  # cap of nu^delta: delta_cap h c0 (docs/decisions/001-nu-delta-cap.md), 1e30 = none
-    mu_t_coef: float  # rho0 (C_S l)^2              (docs/model.md#viscous)
+    sgs_mu_coef: float  # rho0 (C l)^2, C = C_S or C_sigma (Model.sgs_constant; docs/model.md#viscous)
     delta_h_c0: float  # classical delta-SPH coefficient delta h c0
     kappa_psi: float  # factor of psi_ji (docs/model.md#density-diffusion)
     K_visc: float  # 2(n+2)
@@ -49,7 +49,7 @@ class SPHParams:
     ph_gamma: wp.vec4
     ph_mu: wp.vec4
     c0_max: float  # largest c0 of all phases (time step)
-    smag_l2: float  # (C_S l)^2: mu^T_i = rho0_chi (C_S l)^2 ||D_i||
+    sgs_l2: float  # (C l)^2, C = C_S or C_sigma: mu^T_i = rho0_chi (C l)^2 D_sgs,i
     eps_int: float  # interface repulsion eps_chi (seed eq. 6)
 
 # particle kinds (ParticleState.kind): the numbers of kernels/enums.py Kind

@@ -25,6 +25,7 @@ from .terms import (
     continuity_shifting_flux,
     delta_les_diffusion,
     density_weighted_pressure_sum,
+    eddy_viscosity,
     harmonic_mean,
     impedance_pressure_sum,
     impedance_velocity_weight,
@@ -38,7 +39,6 @@ from .terms import (
     renormalised_density_difference,
     shifting_momentum_divergence,
     shifting_momentum_flux,
-    smagorinsky_viscosity,
     tensile_switch_pressure,
     viscous_morris,
     viscous_smagorinsky,
@@ -230,9 +230,9 @@ def viscous_term(cfg: PassConfig):
                 if wp.static(SMAG):
                     mu_t_ij = a.mu_t_i
                     if fluid_j:
-                        mu_t_j = smagorinsky_viscosity(prm.mu_t_coef, c.sgs_rate[j])
+                        mu_t_j = eddy_viscosity(prm.sgs_mu_coef, c.sgs_rate[j])
                         if wp.static(MULTI):
-                            mu_t_j = smagorinsky_viscosity(prm.ph_rho0[cj] * prm.smag_l2, c.sgs_rate[j])
+                            mu_t_j = eddy_viscosity(prm.ph_rho0[cj] * prm.sgs_l2, c.sgs_rate[j])
                         mu_t_ij = harmonic_mean(a.mu_t_i, mu_t_j)
                 if not fluid_j:
                     uv = no_slip_wall_velocity(ui, uj, c.v_ext[j], c.wall_mirror[j], x_ji, prm.dx)
@@ -333,9 +333,9 @@ def rhs_start(cfg: PassConfig):
             nd_i = g.norm_D[i]
             sgs_i = g.sgs_rate[i]
         a.nu_d_i = les_density_viscosity(prm.nu_delta_coef, nd_i, prm.nu_delta_max)
-        a.mu_t_i = smagorinsky_viscosity(prm.mu_t_coef, sgs_i)
+        a.mu_t_i = eddy_viscosity(prm.sgs_mu_coef, sgs_i)
         if wp.static(MULTI):
-            a.mu_t_i = smagorinsky_viscosity(rho0_i * prm.smag_l2, sgs_i)  # rho0_chi (C l)^2 D_sgs
+            a.mu_t_i = eddy_viscosity(rho0_i * prm.sgs_l2, sgs_i)  # rho0_chi (C l)^2 D_sgs
         a.use_switch = int(wp.static(int(SWITCH)))
         if wp.static(PLAIN_FURTHER):
             if a.ci != 0:

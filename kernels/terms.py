@@ -171,9 +171,9 @@ def les_density_viscosity(nu_delta_coef: float, norm_D: float, nu_delta_max: flo
 
 
 @wp.func
-def smagorinsky_viscosity(mu_t_coef: float, norm_D: float):
+def eddy_viscosity(sgs_mu_coef: float, norm_D: float):
     # eq. (4): mu^T = rho0 (C_S l)^2 ||D||  (with the sigma model: rho0 (C_sigma l)^2 D_sigma, sigma_model_rate)
-    return mu_t_coef * norm_D
+    return sgs_mu_coef * norm_D
 
 
 @wp.func

@@ -26,7 +26,7 @@ from . import scene_checks as checks
 from .errors import ConfigError
 from .lattice import lattice_box, lattice_count
 from .model import Model
-from .open_boundary import (
+from .open_boundary_setup import (
     OpenBoundary,
     inlet_buffer_particles,
     inlet_site_phases,

@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .model import Model
-from .open_boundary import OpenBoundary
+from .open_boundary_setup import OpenBoundary
 from .particle_set import ParticleSet
 
 FORMAT_VERSION = 1

@@ -31,8 +31,8 @@ from warp_sph.kernels.vicinity import launch_shift
 from warp_sph.kernels.walls import launch_walls
 
 from .errors import CapacityError, ConfigError
-from .neighbours import NeighbourGrid, NeighbourList, default_max_neighbours
-from .open_boundary import device_struct
+from .neighbour_grid import NeighbourGrid, NeighbourList, default_max_neighbours
+from .open_boundary_setup import device_struct
 from .resolve import resolve
 from .state import ParticleState, Scratch
 
@@ -106,7 +106,7 @@ def make_params(pset) -> SPHParams:
     l_delta = m.delta_length_dx * dx if m.delta_length_dx is not None else l
     prm.nu_delta_coef = (m.C_delta * l_delta) ** 2
     prm.nu_delta_max = m.delta_cap * h * m.c0 if m.delta_cap is not None else 1.0e30  # 1e30 = no cap
-    prm.mu_t_coef = m.rho0 * (m.sgs_constant() * l) ** 2
+    prm.sgs_mu_coef = m.rho0 * (m.sgs_constant() * l) ** 2
     prm.delta_h_c0 = m.delta * h * m.c0
     prm.kappa_psi = m.kappa_psi
     prm.K_visc = 2.0 * (dim + 2)
@@ -136,7 +136,7 @@ def make_params(pset) -> SPHParams:
     prm.ph_gamma = wp.vec4(*[float(c[2]) for c in consts])
     prm.ph_mu = wp.vec4(*[float(c[3]) for c in consts])
     prm.c0_max = resolve(m, pset).acoustic_speed  # the acoustic limit's signal speed (resolve.py)
-    prm.smag_l2 = (m.sgs_constant() * l) ** 2
+    prm.sgs_l2 = (m.sgs_constant() * l) ** 2
     prm.eps_int = m.interface_epsilon
     return prm
 

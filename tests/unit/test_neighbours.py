@@ -1,4 +1,4 @@
-"""Neighbour search: wp.HashGrid queries as the solver uses them (warp_sph/neighbours.py, the periodic images of
+"""Neighbour search: wp.HashGrid queries as the solver uses them (warp_sph/neighbour_grid.py, the periodic images of
 kernels/params.py as the neighbour loop of kernels/neighbours.py visits them) against brute force numpy.
 
 Sets are compared exactly, with one caveat stated in `_compare`: pairs whose float64 distance lies within 1e-5 R
@@ -14,7 +14,7 @@ import warp as wp
 wp.init()
 
 from warp_sph.kernels.params import SPHParams, periodic_image  # noqa: E402
-from warp_sph.neighbours import NeighbourGrid, grid_dims  # noqa: E402
+from warp_sph.neighbour_grid import NeighbourGrid, grid_dims  # noqa: E402
 
 # forward-only kernels, as the package's own (a module option; wp.config is left alone)
 wp.set_module_options({"enable_backward": False})

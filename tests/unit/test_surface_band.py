@@ -11,7 +11,7 @@ import pytest
 
 import warp_sph as ws
 from warp_sph import Kind, SurfaceClass, scenes
-from warp_sph.open_boundary import tait_density
+from warp_sph.open_boundary_setup import tait_density
 
 G = 9.81
 

@@ -27,7 +27,7 @@ from warp_sph.kernels.enums import Kind
 from warp_sph.kernels.ftle import launch_ftle
 from warp_sph.kernels.kernel_fn import wendland_c2_alpha
 from warp_sph.kernels.params import SPHParams
-from warp_sph.neighbours import grid_dims
+from warp_sph.neighbour_grid import grid_dims
 
 from .sampling import _vec3
 

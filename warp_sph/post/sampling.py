@@ -16,7 +16,7 @@ import warp as wp
 from warp_sph.kernels.enums import Kind
 from warp_sph.kernels.kernel_fn import wendland_c2_alpha
 from warp_sph.kernels.post import sample_grid, sample_points
-from warp_sph.neighbours import grid_dims
+from warp_sph.neighbour_grid import grid_dims
 
 
 def _vec3(snap: dict, key: str) -> np.ndarray:
