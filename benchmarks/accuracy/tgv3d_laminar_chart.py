@@ -24,7 +24,7 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(HERE, "..", "results", "tgv3d_laminar_cpu"))
     a = ap.parse_args(argv)
     runs = json.load(open(a.data))["runs"]
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, ax = plt.subplots(figsize=(11, 5))
     for r in runs:
         ax.stairs(r["eps"], r["t"], label=f"{r['resolution']}$^3$ {r['label']}", linewidth=1.6, baseline=None)
     ax.axhline(EPS0_DNS, color="k", linewidth=1.0, label=r"DNS $\nu\langle|\omega|^2\rangle(0)$")
@@ -33,7 +33,7 @@ def main(argv=None):
     ax.set_xlabel("t V0 / L")
     ax.set_ylabel(r"$\varepsilon = -\Delta E_k / \Delta t$")
     ax.set_title("3D Taylor-Green Re 1600, laminar start (CPU)")
-    ax.legend(fontsize=7, loc="upper left", ncol=2)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
     for ext in ("png", "svg"):
         fig.savefig(f"{a.out}.{ext}", dpi=110)
