@@ -3,7 +3,7 @@ computed on the device from maxima reduced in the RHS pass, periodic wrapping an
 synchronisation."""
 import warp as wp
 
-from .params import FLUID, INLET, SPHParams
+from .params import FLUID, INLET, SPHParams, outside_domain
 
 # forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
 wp.set_module_options({"enable_backward": False})
@@ -148,12 +148,8 @@ def rk_final(
             wp.atomic_min(err_index, ERR_DENSITY, pid[i])
             wp.atomic_min(err_rho, 0, ratio)
             wp.atomic_max(err_rho, 1, ratio)
-        out = bool(False)
-        for a in range(3):
-            if prm.period[a] <= 0.0:
-                if xn[a] < prm.box_lo[a] or xn[a] > prm.box_hi[a]:
-                    out = True
-        if out:
+        # with open boundaries fluid past the box is outflow, removed at the next open-boundary update
+        if prm.open_domain == 0 and outside_domain(xn, prm):
             wp.atomic_add(err_count, ERR_DOMAIN, 1)
             wp.atomic_min(err_index, ERR_DOMAIN, pid[i])
 

@@ -17,7 +17,7 @@ import warp as wp
 from .enums import BoundaryKind, Kind
 from .eos import tait_density_perturbation
 from .kernel_fn import wendland_c2
-from .params import FLUID, INLET, OUTLET, SPHParams
+from .params import FLUID, INLET, OUTLET, SPHParams, outside_domain
 
 # forward-only kernels: no adjoints generated (this module's option; Warp's global config is left alone)
 wp.set_module_options({"enable_backward": False})
@@ -26,9 +26,11 @@ DEAD = wp.constant(int(Kind.DEAD))
 OB_INLET = wp.constant(int(BoundaryKind.INLET))
 OB_OUTLET = wp.constant(int(BoundaryKind.OUTLET))
 
-# counters (int): 0 spawned, 1 inlet -> fluid, 2 fluid -> outlet, 3 outlet -> fluid, 4 deleted, 5 fluid after
-N_COUNT = 6
-# masses (float, this batch): 0 in (inlet -> fluid), 1 out (fluid -> outlet), 2 back (outlet -> fluid), 3 deleted
+# counters (int): 0 spawned, 1 inlet -> fluid, 2 fluid -> outlet, 3 outlet -> fluid, 4 deleted, 5 fluid after,
+# 6 fluid that left the domain box (deleted and counted as outflow: docs/open-boundaries.md#leaving-the-domain)
+N_COUNT = 7
+# masses (float, this batch): 0 in (inlet -> fluid), 1 out (fluid -> outlet or past the box), 2 back (outlet ->
+# fluid), 3 deleted
 N_MASS = 4
 
 
@@ -172,6 +174,7 @@ def ob_convert(
     obid: wp.array(dtype=wp.int32),
     wall_mirror: wp.array(dtype=wp.vec3),
     ob: OpenBoundaries,
+    prm: SPHParams,
     counts: wp.array(dtype=wp.int32),
     masses: wp.array(dtype=float),
 ):
@@ -204,6 +207,13 @@ def ob_convert(
                 wall_mirror[dst] = wp.vec3(0.0)
         return
     if k == FLUID:
+        if outside_domain(xi, prm):  # a splash past the box: outflow through the open domain
+            kind[i] = DEAD
+            wp.atomic_add(counts, 6, 1)
+            wp.atomic_add(counts, 4, 1)
+            wp.atomic_add(masses, 1, mass[i])
+            wp.atomic_add(masses, 3, mass[i])
+            return
         for b in range(ob.count):
             if ob.kind[b] == OB_OUTLET:
                 if kind[i] == FLUID:

@@ -36,6 +36,7 @@ class SPHParams:
     period: wp.vec3  # box length along periodic axes, 0 elsewhere
     box_lo: wp.vec3  # periodic box / domain lower corner
     box_hi: wp.vec3
+    open_domain: int  # 1 (scenes with open boundaries): fluid past the box is outflow, removed (outside_domain)
     rho_ratio_min: float  # blow-up bounds on rho / rho0
     rho_ratio_max: float
     p_wall_min: float  # lower bound of extrapolated wall pressure (0: no suction above a free surface)
@@ -86,3 +87,14 @@ def periodic_image_within(img: int, xi: wp.vec3, prm: SPHParams, r: float):
 def periodic_image(img: int, xi: wp.vec3, prm: SPHParams):
     # periodic_image_within at the support radius R
     return periodic_image_within(img, xi, prm, prm.R)
+
+
+@wp.func
+def outside_domain(x: wp.vec3, prm: SPHParams):
+    # x past the domain box along a non-periodic axis (docs/open-boundaries.md#leaving-the-domain)
+    out = bool(False)
+    for a in range(3):
+        if prm.period[a] <= 0.0:
+            if x[a] < prm.box_lo[a] or x[a] > prm.box_hi[a]:
+                out = True
+    return out

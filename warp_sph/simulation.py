@@ -438,9 +438,7 @@ class Simulation:
             self.status, self.status_message = "blew_up", str(e)
             raise
         if undone is not None:  # the guard restored the batch's start (time and step with it) to repeat it
-            self.notes.append(undone)
-            if not self.quiet:
-                print(f"[warp-sph] note: {undone}", flush=True)
+            self._note(undone)
             return False
         if self.solver.open:
             self._open_boundary_update()
@@ -485,6 +483,15 @@ class Simulation:
         for k in ("mass_in", "mass_out", "mass_back", "mass_deleted"):
             self.ob_totals[k + "_total"] += upd[k]
         self.ob_last = upd
+        if upd["left_domain"]:
+            self._note(f"t={self._time:.6g} s: {upd['left_domain']} fluid particle(s) past the domain box removed as "
+                       "outflow (counted in mass_out_total)")
+
+    def _note(self, text):
+        """Something the run did on its own: kept in notes (the summary's), printed unless quiet."""
+        self.notes.append(text)
+        if not self.quiet:
+            print(f"[warp-sph] note: {text}", flush=True)
 
     # ------------------------------------------------------------------ output
     def snapshot(self, order: str = "id") -> dict:

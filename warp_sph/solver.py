@@ -123,6 +123,7 @@ def make_params(pset) -> SPHParams:
     prm.period = wp.vec3(*[float(p) for p in pset.period])
     prm.box_lo = wp.vec3(*[float(p) for p in pset.domain_lo])
     prm.box_hi = wp.vec3(*[float(p) for p in pset.domain_hi])
+    prm.open_domain = int(bool(pset.open_boundaries))
     prm.rho_ratio_min = float(m.rho_ratio_bounds[0])
     prm.rho_ratio_max = float(m.rho_ratio_bounds[1])
     prm.p_wall_min = -1.0e30 if m.wall_pressure_min is None else float(m.wall_pressure_min)
@@ -410,8 +411,8 @@ class Solver:
         sc.ob_counts.zero_()
         sc.ob_masses.zero_()
         wp.launch(obk.ob_convert, n, [n, self.capacity, self.next_id, st.x, st.v, st.rhop, st.mass, st.kind,
-                                      st.phase, st.id, st.obid, st.wall_mirror, self.ob, sc.ob_counts,
-                                      sc.ob_masses], device=dev)
+                                      st.phase, st.id, st.obid, st.wall_mirror, self.ob, self.prm,
+                                      sc.ob_counts, sc.ob_masses], device=dev)
         counts = sc.ob_counts.numpy().astype(np.int64)
         masses = sc.ob_masses.numpy().astype(np.float64)
         spawned = int(counts[0])
@@ -431,7 +432,8 @@ class Solver:
             n_alive = n_new - deleted
             self._gather_all(n_alive)
             st.n = n_alive
-        names = ("spawned", "inlet_to_fluid", "fluid_to_outlet", "outlet_to_fluid", "deleted", "n_fluid")
+        names = ("spawned", "inlet_to_fluid", "fluid_to_outlet", "outlet_to_fluid", "deleted", "n_fluid",
+                 "left_domain")
         out = {k: int(c) for k, c in zip(names, counts, strict=True)}
         out.update(mass_in=float(masses[0]), mass_out=float(masses[1]), mass_back=float(masses[2]),
                    mass_deleted=float(masses[3]), n=self.n)

@@ -42,7 +42,7 @@ def run_summary(sim) -> dict:
     }
     t0, step0 = sim.start
     piece = {"t_start": t0, "t": sim.time, "steps_start": step0, "steps": sim.steps_run,
-             "wall_seconds": sim.wall_seconds, "status": sim.status,
+             "wall_seconds": sim.wall_seconds, "status": sim.status, "notes": list(sim.notes),
              "from": os.path.basename(sim.restarted_from) if sim.restarted_from else None}
     prev = sim.previous_summary
     if prev is not None:  # a piece of a longer run: the summary covers all of it

@@ -143,3 +143,51 @@ def test_davinci_jet_single_phase_runs_at_resolution_10():
     assert m["max_speed"] < 0.2  # the pool starts at rest with hydrostatic density and stays so
     assert m["pool_level"] == pytest.approx(scene.info["H_P"], abs=0.04)
     assert np.all(np.isfinite(s["x"]))
+
+
+def _fling_one_past_the_top(sim):
+    """One fluid particle of the channel put above its top wall, moving up out of the domain at 2 m/s."""
+    st = sim.solver.state
+    n = st.n
+    kind, x, v = st.kind.numpy()[:n], st.x.numpy(), st.v.numpy()
+    i = int(np.flatnonzero(kind == Kind.FLUID)[0])
+    hi = np.asarray(sim.solver.pset.domain_hi, float)
+    x[i, 1] = hi[1] - 0.01 * sim.scene.dx
+    v[i] = (0.0, 2.0, 0.0)
+    st.x.assign(x)
+    st.v.assign(v)
+    return float(st.mass.numpy()[i])
+
+
+def test_fluid_leaving_an_open_domain_is_outflow():
+    """With open boundaries the domain is open: a splash past the box is removed and counted as outflow (the mass
+    balance holds to round-off, the run says so), not a blow-up."""
+    scene = scenes.load("channel_2d", resolution=10)
+    sim = ws.Simulation(scene, device="cpu", quiet=True, check_every=5)
+    s0 = sim.snapshot()
+    f0 = s0["kind"] == Kind.FLUID
+    M0 = float(s0["mass"][f0].astype(np.float64).sum())
+    m_i = _fling_one_past_the_top(sim)
+    sim.run(t_end=0.05, output_every=0.05)
+    s = sim.snapshot()
+    f = s["kind"] == Kind.FLUID
+    assert float(s["x"][f][:, 1].max()) < float(sim.solver.pset.domain_hi[1])
+    tot = sim.ob_totals
+    assert tot["mass_out_total"] >= m_i
+    M = float(s["mass"][f].astype(np.float64).sum())
+    assert abs(M - M0 - (tot["mass_in_total"] - tot["mass_out_total"] + tot["mass_back_total"])) < 1e-6 * M0
+    assert any("past the domain box removed as outflow" in n for n in sim.notes), sim.notes
+
+
+def test_fluid_leaving_a_closed_domain_is_a_blow_up():
+    scene = scenes.load("hydrostatic_2d", resolution=10)
+    sim = ws.Simulation(scene, device="cpu", quiet=True, check_every=5)
+    st = sim.solver.state
+    x, v, kind = st.x.numpy(), st.v.numpy(), st.kind.numpy()[:st.n]
+    i = int(np.flatnonzero(kind == Kind.FLUID)[-1])
+    x[i, 1] = float(sim.solver.pset.domain_hi[1]) - 0.01 * scene.dx
+    v[i] = (0.0, 2.0, 0.0)
+    st.x.assign(x)
+    st.v.assign(v)
+    with pytest.raises(ws.SimulationBlowUp, match="left the domain"):
+        sim.run(t_end=0.05, output_every=0.05)
