@@ -23,7 +23,7 @@ for r in $(seq 1 "$rounds"); do
     paths=optimised; [[ "$n" == *@* ]] && paths=${n#*@}
     install "/tmp/ab/$n"
     (cd "/tmp/ab/$n" && python3 benchmarks/speed/bench_step.py --device "${DEVICE:-cuda}" --sizes "$sizes" \
-      --steps "$steps" --paths "$paths" --json "$out/ab_${n}_r$r.json" 2>&1 | grep -v "^Module" | tail -3 \
+      --steps "$steps" --paths "$paths" --json "$out/ab_${n//@/+}_r$r.json" 2>&1 | grep -v "^Module" | tail -3 \
       | sed "s/^/[$n r$r] /")
   done
 done
@@ -32,7 +32,7 @@ python3 - "$out" <<'PY'
 import collections, glob, json, sys
 d = collections.defaultdict(list)
 for f in sorted(glob.glob(sys.argv[1] + "/ab_*_r*.json")):
-    tree = f.split("/ab_")[-1].rsplit("_r", 1)[0].split("@")[0]
+    tree = f.split("/ab_")[-1].rsplit("_r", 1)[0].split("+")[0]
     for row in json.load(open(f))["rows"]:
         d[(row["fluid"], tree, row.get("path", "?"))].append(row["ms_per_step"])
 print(f"{'tree':>10} {'path':<14} {'fluid':>11}  ms/step: min  median  (all rounds)")
