@@ -143,7 +143,7 @@ def rk_final(
         wp.atomic_min(err_index, ERR_NAN, pid[i])
     else:
         ratio = 1.0 + rn / prm.ph_rho0[phase[i]]  # the particle's own phase
-        if ratio < prm.rho_ratio_min or ratio > prm.rho_ratio_max:
+        if ratio < prm.rho_ratio_min or ratio > prm.ph_rho_ratio_max[phase[i]]:
             wp.atomic_add(err_count, ERR_DENSITY, 1)
             wp.atomic_min(err_index, ERR_DENSITY, pid[i])
             wp.atomic_min(err_rho, 0, ratio)

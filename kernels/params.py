@@ -36,9 +36,11 @@ class SPHParams:
     period: wp.vec3  # box length along periodic axes, 0 elsewhere
     box_lo: wp.vec3  # periodic box / domain lower corner
     box_hi: wp.vec3
+    p_bg: float  # pressure level of the pair forces [Pa] (Model.background_pressure; 0 = gauge pressures)
     open_domain: int  # 1 (scenes with open boundaries): fluid past the box is outflow, removed (outside_domain)
     rho_ratio_min: float  # blow-up bounds on rho / rho0
     rho_ratio_max: float
+    ph_rho_ratio_max: wp.vec4  # per phase: the upper bound at phase 0's pressure bound (resolve.upper_density_bounds)
     p_wall_min: float  # lower bound of extrapolated wall pressure (0: no suction above a free surface)
     cfl_ac: float
     cfl_force: float

@@ -129,7 +129,7 @@ def advection_terms(cfg: PassConfig):
                 a.force += shifting_momentum_divergence(rho_i, ui, duj - dui, gW, V_j)
         if wp.static(MULTI):
             if not same:  # eq. (6): repulsion between the phases (docs/model.md#multiphase)
-                a.force += interface_repulsion(prm.eps_int, a.pi, c.p[j], gW, V_j)
+                a.force += interface_repulsion(prm.eps_int, a.pi - prm.p_bg, c.p[j], gW, V_j)  # gauge p
         return a
 
     return terms
@@ -175,7 +175,7 @@ def pressure_term(cfg: PassConfig):
             cross = not same
         if cross:
             if wp.static(IMPEDANCE):  # 2 p*, adjoint to the C1 weights
-                F_ij = impedance_pressure_sum(z_i, z_j, pi, c.p[j])
+                F_ij = impedance_pressure_sum(z_i, z_j, pi, c.p[j] + prm.p_bg)
                 if a.use_switch != 0:
                     # the switch as within the phase: p_j + |p_i| = (p_j + p_i) + (|p_i| - p_i), the same
                     # constant added to every pair of i (so zeroth-order consistent); |p_i| inside 2 p* instead
@@ -183,18 +183,19 @@ def pressure_term(cfg: PassConfig):
                     F_ij += wp.abs(pi) - pi
                 a.force += pressure_force(F_ij, gW, V_j)
             else:  # Hu & Adams 2006 density-weighted pressure
-                a.force += pressure_force(density_weighted_pressure_sum(a.rho_i, pi, rho_j, c.p[j]), gW, V_j)
+                a.force += pressure_force(density_weighted_pressure_sum(a.rho_i, pi, rho_j, c.p[j] + prm.p_bg), gW, V_j)
         else:
-            pj = c.p[j]
+            pj = c.p[j] + prm.p_bg
             if wp.static(MULTI):
                 if not fluid_j and a.ci != 0:
-                    pj = c.p_wall_other[j]  # the wall pressure extrapolated from this phase
+                    pj = c.p_wall_other[j] + prm.p_bg  # the wall pressure extrapolated from this phase
             light_wall = bool(False)
             if wp.static(IMPEDANCE):
-                # a further phase's wall pairs take the switch itself, p_w + |p_i|, the same constant
-                # offset as its other pairs; max(p_i, 0) + max(p_w, 0) left an air particle at p < 0 (the
-                # two-layer tank's air sits at p ~ 0) without wall repulsion while its air neighbours pushed it
-                # by |p_i| into the wall (through the side wall within 0.09 s).  Phase 0 keeps wall_pressure_sum
+                # a further phase's wall pairs take its own sum, p_w + |p_i| under the switch, p_w + p_i under the
+                # plain sum (tensile_switch_phases "first", the default): with max(p_i, 0) + max(p_w, 0) and the
+                # switch its neighbours pushed an air particle at p < 0 by |p_i| into the wall; with it and the
+                # plain sum the two-phase slug's air blew up at 0.59 s instead of reaching 0.97 s
+                # (docs/multiphase-step.md#background).  Phase 0 keeps wall_pressure_sum
                 light_wall = a.ci != 0
             if wp.static(SWITCH) and not fluid_j and not light_wall:
                 a.force += pressure_force(wall_pressure_sum(pi, pj), gW, V_j)
@@ -320,7 +321,7 @@ def rhs_start(cfg: PassConfig):
             rho0_i = prm.ph_rho0[a.ci]
             a.mu_i = prm.ph_mu[a.ci]
         a.rho_i = rho0_i + a.rpi
-        a.pi = pa.p[i]
+        a.pi = pa.p[i] + prm.p_bg  # the pair forces' pressure level (Model.background_pressure)
         a.dui = wp.vec3(0.0)
         if wp.static(PST):
             a.dui = g.du[i]

@@ -34,6 +34,11 @@ MAX_PHASES = 4
 # stored model (a snapshot's) that set one otherwise is refused, not run as another model
 REMOVED_FIELDS = {"pst_spacing": "initial", "shifting_terms_form": "sum", "shifting_walls_in_sum": True,
                   "interface_repulsion": "seed"}
+# fields added after records were written without them, with the behaviour those records ran with: a stored model
+# (a snapshot's) that lacks one restarts as it ran
+ADDED_FIELDS = {"background_pressure": 0.0}
+GAS_LIQUID_RATIO = 10.0  # "auto" background pressure only where rho_max / rho_min reaches this (a gas phase)
+BACKGROUND_FRACTION = 0.05  # "auto" background pressure = this x the heavy phase's pressure scale (resolve.py)
 C0_AIR_FACTOR = 4.3  # default c0 of a further phase = 4.3 c0 of phase 0 (docs/model.md#sound-speed)
 
 
@@ -187,7 +192,7 @@ class Model:
     # eq. (6) is eps (|p_i| + |p_j|).  Default the seed's pair by measurement (two-layer tank H/dx = 20,
     # docs/decisions/014-cross-phase-pair-form.md): switch holds the interface flat within 0.1 dx to t sqrt(g/H) = 10;
     # weighted pressure with a weighted eq. (6) let it grow (4 dx by t sqrt(g/H) = 1.4); eps = 0 blew up within 0.03 s
-    interface_pressure: str = "switch"
+    interface_pressure: str = "impedance"
     # "impedance" (docs/multiphase-step.md): a cross-phase pair takes F^p = 2 p* = 2 (z_j p_i + z_i p_j) /
     # (z_i + z_j) and C1 weighted by 2 z_j / (z_i + z_j) (z = rho0 c0 of the phase): the acoustic interface state
     # without its dissipation (Rezavand, Zhang & Hu 2020; SPHinXsys NoRiemannSolver), energy-consistent.
@@ -198,6 +203,13 @@ class Model:
     # the tensile switch in the further phases: "all" (the seed), "first" (phase 0 only; the others take p_j + p_i),
     # "auto" = "first" under interface_pressure "impedance" (solver.switch_further_phases)
     tensile_switch_phases: str = "auto"
+    # the pressure level p_b of the pair forces [Pa] (docs/multiphase-step.md#background, decision 021): the momentum
+    # pairs take p + p_b, the interface repulsion (eq. 6) the gauge p.  An enclosed flow's pressure level is free;
+    # at a level near 0 a light phase gets no push off a wall from its own pressure and leaks through it.  "auto" =
+    # BACKGROUND_FRACTION max(rho_max |g| L_g, rho_max U_max^2) (L_g the walls' extent along g) for a gas-liquid
+    # flow (GAS_LIQUID_RATIO) under the impedance interface without free surface or open boundary, else 0; a number
+    # sets it
+    background_pressure: float | str = "auto"
 
     def __post_init__(self):
         self.validate()
@@ -277,6 +289,9 @@ class Model:
         if self.interface_pressure not in ("weighted", "switch", "impedance"):
             raise ConfigError(f"Model.interface_pressure must be 'weighted', 'switch' or 'impedance', got "
                               f"{self.interface_pressure!r}")
+        bg = self.background_pressure
+        if bg != "auto" and (isinstance(bg, bool) or not isinstance(bg, (int, float)) or not math.isfinite(bg) or bg < 0):
+            raise ConfigError(f"Model.background_pressure must be 'auto' or a finite pressure >= 0 [Pa], got {bg!r}")
         if self.tensile_switch_phases not in ("auto", "all", "first"):
             raise ConfigError(f"Model.tensile_switch_phases must be 'auto', 'all' or 'first', got "
                               f"{self.tensile_switch_phases!r}")
@@ -353,6 +368,8 @@ class Model:
             raise ConfigError(f"the stored model sets {gone}: option(s) removed from warp_sph.Model, which keeps "
                               f"{ {k: REMOVED_FIELDS[k] for k in gone} } (docs/model.md#removed); run it with the "
                               "version that wrote it")
+        for k, ran in ADDED_FIELDS.items():
+            d.setdefault(k, ran)
         known = set(Model.field_names())
         return Model(**{k: v for k, v in d.items() if k in known})
 
@@ -395,6 +412,11 @@ def coerce_model_value(name: str, text: str):
         raise ConfigError(f"unknown Model parameter {name!r}")
     default = getattr(Model(), name)
     t = text.strip()
+    if fields[name].type == "float | str":  # a number or a named rule ("auto")
+        try:
+            return float(t)
+        except ValueError:
+            return t
     if isinstance(default, str):
         return t  # a choice such as shifting=none or density_diffusion=none: the string itself
     if t.lower() in ("none", "null"):

@@ -87,6 +87,48 @@ def resolve(model, particles) -> Resolved:
     return Resolved(phases, _c0_max(model), c_signal, h, limits, _estimate(model, limits))
 
 
+def upper_density_bounds(model) -> list:
+    """The blow-up detector's upper bound on rho/rho0_chi per phase: Model.rho_ratio_bounds[1] for phase 0, and for a
+    further phase the density ratio its own equation of state reaches at the pressure of phase 0's bound (air is
+    compressed by the water's pressure: at phase 0's ratio it is a physical pocket under an impact, not a blow-up)."""
+    consts = model.phase_constants()
+    hi = float(model.rho_ratio_bounds[1])
+    rho0, c0, gam, _ = consts[0]
+    p_hi = rho0 * c0 * c0 / gam * (hi**gam - 1.0)  # Tait (docs/model.md#eos)
+    out = [hi]
+    for r, c, g, _ in consts[1:]:
+        out.append(max(hi, (1.0 + p_hi * g / (r * c * c)) ** (1.0 / g)))
+    return out
+
+
+def background_pressure(model, pset) -> float:
+    """The pressure level p_b of the pair forces [Pa] (Model.background_pressure; docs/multiphase-step.md#background).
+    "auto": BACKGROUND_FRACTION max(rho_max |g| L_g, rho_max U_max^2) for an enclosed gas-liquid flow (density ratio >=
+    GAS_LIQUID_RATIO) under the impedance interface (no free surface, no open boundary: its pressure level is free),
+    L_g the walls' extent along g (the domain's without walls); else 0.  Two liquids (Rayleigh-Taylor, 1.8) get none:
+    the level stiffens the lattice against shear (RT L/30 0.957 of the theory with it, 0.979 without)."""
+    import numpy as np
+
+    from warp_sph.kernels.enums import WALL_KINDS
+
+    from .model import BACKGROUND_FRACTION, GAS_LIQUID_RATIO
+
+    if model.background_pressure != "auto":
+        return float(model.background_pressure)
+    rhos = [c[0] for c in model.phase_constants()]
+    rho_max = max(rhos)
+    if (model.n_phases < 2 or model.interface_pressure != "impedance" or model.free_surface or pset.open_boundaries
+            or rho_max < GAS_LIQUID_RATIO * min(rhos)):
+        return 0.0
+    g = np.asarray(pset.gravity, np.float64)
+    gn = float(np.linalg.norm(g))
+    walls = np.isin(np.asarray(pset.kind), WALL_KINDS)
+    x = np.asarray(pset.x, np.float64)[walls] if np.any(walls) else np.array([pset.domain_lo, pset.domain_hi], float)
+    L_g = float(np.ptp(x @ (g / gn))) if gn > 0 else 0.0  # of the walls (or the domain): the same after a restart
+    U = float(model.U_max or 0.0)
+    return BACKGROUND_FRACTION * max(rho_max * gn * L_g, rho_max * U * U)
+
+
 def _c0_max(model) -> float:
     return float(max(c for _, c, _, _ in model.phase_constants() if c is not None))
 

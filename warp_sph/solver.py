@@ -33,7 +33,7 @@ from warp_sph.kernels.walls import launch_walls
 from .errors import CapacityError, ConfigError
 from .neighbour_grid import NeighbourGrid, NeighbourList, default_max_neighbours
 from .open_boundary_setup import device_struct
-from .resolve import resolve
+from .resolve import background_pressure, resolve, upper_density_bounds
 from .state import ParticleState, Scratch
 
 # low-storage explicit RK tables: per intermediate stage (w_acc, c_next), then the final weight
@@ -124,8 +124,10 @@ def make_params(pset) -> SPHParams:
     prm.box_lo = wp.vec3(*[float(p) for p in pset.domain_lo])
     prm.box_hi = wp.vec3(*[float(p) for p in pset.domain_hi])
     prm.open_domain = int(bool(pset.open_boundaries))
+    prm.p_bg = background_pressure(m, pset)
     prm.rho_ratio_min = float(m.rho_ratio_bounds[0])
     prm.rho_ratio_max = float(m.rho_ratio_bounds[1])
+    prm.ph_rho_ratio_max = wp.vec4(*(upper_density_bounds(m) + [1.0e30] * (4 - m.n_phases)))
     prm.p_wall_min = -1.0e30 if m.wall_pressure_min is None else float(m.wall_pressure_min)
     prm.cfl_ac = m.cfl_acoustic
     prm.cfl_force = m.cfl_force

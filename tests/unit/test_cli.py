@@ -353,8 +353,10 @@ def test_validate_bad_device(capsys):
 
 @pytest.mark.parametrize("name,res,model,limit", [
     ("poiseuille_2d", 20, {}, "viscous"),  # Re = 0.025: the molecular viscous limit sets dt, not the acoustic one
-    # air-water: the light-heavy pair speed, 29 c0_w (docs/model.md#time-step)
+    # air-water, the default impedance interface: c0 of the fastest phase, the air (docs/model.md#time-step)
     ("two_layer_hydrostatic_2d", 10, {}, "acoustic"),
+    # air-water under the paper's sum: the light-heavy pair speed, 29 c0_w
+    ("two_layer_hydrostatic_2d", 10, {"interface_pressure": "switch"}, "pair"),
     ("dam_break_2d", 16, {"density_diffusion": "classical", "delta": 1.0}, "density-diffusion"),
 ])
 def test_run_banner_dt_estimate_is_the_limit_the_solver_takes(name, res, model, limit):
@@ -369,11 +371,13 @@ def test_run_banner_dt_estimate_is_the_limit_the_solver_takes(name, res, model, 
     from warp_sph.resolve import resolve
 
     dt, what = resolve(m, SimpleNamespace(h=h)).dt_estimate
+    pair = limit == "pair"  # the acoustic limit at the light-heavy pair speed
+    limit = "acoustic" if pair else limit
     assert what == f"{limit} limit"
+    c_pair = max(c * (r1 / r2) ** 0.5 for r1, c, _, _ in m.phase_constants() for r2, _, _, _ in m.phase_constants())
     by_hand = {  # the formulas of docs/model.md#time-step, written out for each case's limit
         "viscous": m.cfl_visc * h * h / (m.mu / m.rho0),
-        "acoustic": m.cfl_acoustic * h / max(c * (r1 / r2) ** 0.5 for r1, c, _, _ in m.phase_constants()
-                                             for r2, _, _, _ in m.phase_constants()),
+        "acoustic": m.cfl_acoustic * h / (c_pair if pair else max(c for _, c, _, _ in m.phase_constants())),
         "density-diffusion": m.cfl_delta * h / (m.delta * m.c0),
     }[limit]
     assert dt == pytest.approx(by_hand, rel=1e-6)

@@ -7,8 +7,8 @@ import warp_sph as ws
 from warp_sph import Kind, scenes
 
 
-def _two_layer(res=10):
-    return scenes.load("two_layer_hydrostatic_2d", resolution=res)
+def _two_layer(res=10, **model):
+    return scenes.load("two_layer_hydrostatic_2d", resolution=res, model=model)
 
 
 def test_initial_density_and_mass_per_phase():
@@ -77,8 +77,8 @@ def test_air_components_counts_separate_regions():
     assert air_components(two, 0.2)[0] == 1  # within the link length they join
 
 
-def _bubble_run(eps, t_nondim=1.5, res=6):
-    scene = scenes.load("bubble_rise_2d", resolution=res, model={"interface_epsilon": eps})
+def _bubble_run(eps, t_nondim=1.5, res=6, **model):
+    scene = scenes.load("bubble_rise_2d", resolution=res, model={"interface_epsilon": eps, **model})
     tu = scene.info["time_unit"]
     sim = ws.Simulation(scene, device="cpu", quiet=True)
     hist = []
@@ -102,13 +102,13 @@ def test_bubble_stays_one_region_with_repulsion_and_not_without():
     t = sim.time
     rise = hist[-1]["centroid_y"] - scene.info["centre"][1]
     assert 0.5 * 0.5 * a * t * t < rise < 1.1 * 0.5 * a * t * t
-    _, _, weak = _bubble_run(0.0)
-    assert max(m["water_inside_bubble"] for m in weak) >= 5  # the weak variant inter-penetrates
+    _, _, weak = _bubble_run(0.0, interface_pressure="switch")
+    assert max(m["water_inside_bubble"] for m in weak) >= 5  # the paper's sum without eq. (6) inter-penetrates
 
 
 # ---------------------------------------------------------------- two-layer tank
 def _two_layer_history(res=20, t_nondim=10.0, n_out=5):
-    scene = _two_layer(res)
+    scene = _two_layer(res, interface_pressure="switch")  # the seed's sum over both phases
     tu = scene.info["time_unit"]
     sim = ws.Simulation(scene, device="cpu", quiet=True)
     hist = []
@@ -148,7 +148,7 @@ def test_acoustic_speed_of_the_interface_pair():
     one = ws.Model(c0=40.0)
     assert acoustic_speed(one) == pytest.approx(40.0)  # single phase: unchanged
     air = (ws.Phase(rho0=1.2, gamma=1.4),)
-    m = ws.Model(c0=40.0, phases=air)  # the seed's sum over both phases: c_w sqrt(rho_w / rho_a)
+    m = ws.Model(c0=40.0, phases=air, interface_pressure="switch")  # the seed's sum: c_w sqrt(rho_w / rho_a)
     assert acoustic_speed(m) == pytest.approx(40.0 * (1000.0 / 1.2) ** 0.5)
     w = m.replace(interface_pressure="weighted")  # the light phase feels its own pressure: fastest phase
     assert acoustic_speed(w) == pytest.approx(4.3 * 40.0)
@@ -160,8 +160,8 @@ def test_two_phase_step_rules():
     from warp_sph.solver import pass_config, switch_further_phases
 
     air = (ws.Phase(rho0=1.2, gamma=1.4),)
-    m = ws.Model(c0=40.0, phases=air)
-    imp = m.replace(interface_pressure="impedance")
+    imp = ws.Model(c0=40.0, phases=air)  # the default: the impedance interface (decision 021)
+    m = imp.replace(interface_pressure="switch")
     assert two_phase_step(m) == "pair" and two_phase_step(imp) == "acoustic"
     assert acoustic_speed(imp) == pytest.approx(4.3 * 40.0)  # the fastest phase: the air, as the seed's step
     assert acoustic_speed(imp.replace(two_phase_dt="pair")) == pytest.approx(40.0 * (1000.0 / 1.2) ** 0.5)
@@ -173,10 +173,9 @@ def test_two_phase_step_rules():
     with pytest.raises(ws.ConfigError, match="tensile_switch_phases"):
         ws.Model(tensile_switch_phases="air")
     # the option compiles in only where it is selected (wp.static in kernels/rhs.py)
-    sc = scenes.load("two_layer_hydrostatic_2d", resolution=10, model={"interface_pressure": "impedance"})
-    cfg = pass_config(sc.build())
+    cfg = pass_config(_two_layer().build())
     assert cfg.interface_pressure_impedance and not cfg.switch_further_phases
-    assert not pass_config(_two_layer().build()).interface_pressure_impedance
+    assert not pass_config(_two_layer(interface_pressure="switch").build()).interface_pressure_impedance
     single = scenes.load("hydrostatic_2d", resolution=10, model={"interface_pressure": "impedance"})
     assert not pass_config(single.build()).multiphase  # one phase: no multiphase code at all
 
@@ -193,20 +192,29 @@ def test_impedance_weights_are_adjoint_and_consistent():
     assert 2 * (za * pw + zw * pa) / (zw + za) == pytest.approx(A_wa * pw + A_aw * pa)
 
 
-def _impedance_tank(res, t_nondim, n_out, lid=1000.0):
-    scene = scenes.load("two_layer_hydrostatic_2d", resolution=res, model={"interface_pressure": "impedance"},
-                           lid_pressure=lid)
+def _air_outside_the_tank(scene, snap):
+    """Air particles past the tank's inner faces (in a wall layer or beyond)."""
+    f = (snap["kind"] == Kind.FLUID) & (snap["phase"] == 1)
+    x = snap["x"][f]
+    W, top = scene.info["width"], scene.info["H"] + scene.info["air_depth"]
+    return int(np.count_nonzero((x[:, 0] < 0) | (x[:, 0] > W) | (x[:, 1] < 0) | (x[:, 1] > top)))
+
+
+def _impedance_tank(res, t_nondim, n_out, **scene_args):
+    """The two-layer tank with the defaults (the impedance interface, its background pressure, no lid pressure)."""
+    scene = scenes.load("two_layer_hydrostatic_2d", resolution=res, **scene_args)
     tu = scene.info["time_unit"]
     sim = ws.Simulation(scene, device="cpu", quiet=True)
     hist = []
     for k in range(1, n_out + 1):
         sim.run(t_end=t_nondim * tu * k / n_out)
-        hist.append(scene.metrics(sim.snapshot()))
+        snap = sim.snapshot()
+        hist.append(dict(scene.metrics(snap), air_outside=_air_outside_the_tank(scene, snap)))
     return scene, sim, hist
 
 
 def test_impedance_tank_at_the_acoustic_step_keeps_the_hydrostatic_jump():
-    # docs/multiphase-step.md: H/dx = 20 (~530 steps, ~15 s), 1 kPa lid, to t sqrt(g/H) = 1 at the acoustic
+    # docs/multiphase-step.md: H/dx = 20 (~530 steps, ~15 s), the defaults (no lid), to t sqrt(g/H) = 1 at the acoustic
     # step of the air (the pair rule would take 6.7x the steps): the pressure each side of the interface meets
     # (jump < 1% of rho_w g H, the analytic hydrostatic value 0), the bottom pressure is rho_w g H within 3%, and
     # no particle crosses the interface
@@ -222,16 +230,40 @@ def test_impedance_tank_at_the_acoustic_step_keeps_the_hydrostatic_jump():
         assert abs(h["bottom_pressure_ratio"] - 1.0) < 0.03
         assert h["mixed_particles"] == 0
         assert h["interface_flatness_dx"] < 0.5
+        assert h["air_outside"] == 0
 
 
 @pytest.mark.slow
 def test_impedance_tank_to_t10_settles():
-    # H/dx = 20 to t sqrt(g/H) = 10 (CPU ~2.5 min, 5,270 steps).  Measured: water max 2.2e-3 (rms 7.9e-4), air
-    # 3.3e-3 sqrt(gH), jump 0.16%, flatness 0.03 dx at t = 10; to t = 50 (26,340 steps): water 2.2-4.0e-3, rms
-    # 0.8-1.0e-3, jump <= 0.23%
-    _, _, hist = _impedance_tank(20, 10.0, 5)
+    # H/dx = 20 to t sqrt(g/H) = 10 (CPU ~2.5 min, ~5,270 steps), the defaults, no lid pressure: without the
+    # background pressure air went through the side walls from t ~ 7 (docs/multiphase-step.md#background)
+    scene, sim, hist = _impedance_tank(20, 10.0, 5)
     for h in hist:
         assert h["interface_pressure_jump"] < 0.01
         assert h["mixed_particles"] == 0
+        assert h["air_outside"] == 0
     last = hist[-1]
     assert last["max_speed_water"] < 1e-2 and last["max_speed_air"] < 1e-2
+
+
+def test_background_pressure_rule():
+    from warp_sph.resolve import background_pressure
+
+    enclosed = _two_layer(20).build()
+    rho_w, g = 1000.0, 9.81
+    x = enclosed.x[np.isin(enclosed.kind, (Kind.WALL_FREE_SLIP, Kind.WALL_NO_SLIP))]
+    L = float(np.ptp(x[:, 1]))
+    assert background_pressure(enclosed.model, enclosed) == pytest.approx(0.05 * rho_w * g * L)
+    assert background_pressure(_two_layer(20, interface_pressure="switch").build().model, enclosed) == 0.0
+    assert background_pressure(_two_layer(20, background_pressure=250.0).build().model, enclosed) == 250.0
+    for name, args in (("hydrostatic_2d", {}), ("slug_impact_2d", {"phases": 2})):  # one phase; a free surface
+        ps = scenes.load(name, resolution=10, **args).build()
+        assert background_pressure(ps.model, ps) == 0.0
+    jet = scenes.load("davinci_jet", resolution=4, phases=2).build()  # open boundaries
+    assert background_pressure(jet.model, jet) == 0.0
+    rec = ws.Model(c0=40.0).to_dict()
+    del rec["background_pressure"]  # a record written before the option: restarts as it ran
+    assert ws.Model.from_dict(rec).background_pressure == 0.0
+    for bad in (-1.0, float("nan"), "high", True):
+        with pytest.raises(ws.ConfigError, match="background_pressure"):
+            ws.Model(background_pressure=bad)
