@@ -189,9 +189,10 @@ class Model:
     interface_epsilon: float = 0.05
     # pressure force of a pair across the phase interface: "switch" = p_j + |p_i| as within a phase (the seed's sum
     # over all); "weighted" = Hu & Adams 2006 density-weighted pressure 2 (rho_j p_i + rho_i p_j)/(rho_i + rho_j).
-    # eq. (6) is eps (|p_i| + |p_j|).  Default the seed's pair by measurement (two-layer tank H/dx = 20,
-    # docs/decisions/014-cross-phase-pair-form.md): switch holds the interface flat within 0.1 dx to t sqrt(g/H) = 10;
-    # weighted pressure with a weighted eq. (6) let it grow (4 dx by t sqrt(g/H) = 1.4); eps = 0 blew up within 0.03 s
+    # eq. (6) is eps (|p_i| + |p_j|).  Under the paper's sum ("switch", decision 014) the interface holds flat within
+    # 0.1 dx to t sqrt(g/H) = 10 at the pair rule's step; the weighted pressure with a weighted eq. (6) let it grow.
+    # Default "impedance" by measurement (docs/decisions/021-impedance-interface-by-default.md: the two-layer tank to
+    # t sqrt(g/H) = 50 at the single-phase Courant number with the background pressure below)
     interface_pressure: str = "impedance"
     # "impedance" (docs/multiphase-step.md): a cross-phase pair takes F^p = 2 p* = 2 (z_j p_i + z_i p_j) /
     # (z_i + z_j) and C1 weighted by 2 z_j / (z_i + z_j) (z = rho0 c0 of the phase): the acoustic interface state
