@@ -29,9 +29,10 @@ OB_OUTLET = wp.constant(int(BoundaryKind.OUTLET))
 # counters (int): 0 spawned, 1 inlet -> fluid, 2 fluid -> outlet, 3 outlet -> fluid, 4 deleted, 5 fluid after,
 # 6 fluid that left the domain box (deleted and counted as outflow: docs/open-boundaries.md#leaving-the-domain)
 N_COUNT = 7
-# masses (float, this batch): 0 in (inlet -> fluid), 1 out (fluid -> outlet or past the box), 2 back (outlet ->
-# fluid), 3 deleted
+# masses (float, this batch) per phase, at slot * MAX_PH + phase: slot 0 in (inlet -> fluid), 1 out (fluid -> outlet
+# or past the box), 2 back (outlet -> fluid), 3 deleted
 N_MASS = 4
+MAX_PH = 4  # phase ids 0..3 (warp_sph.model.MAX_PHASES)
 
 
 @wp.struct
@@ -188,7 +189,7 @@ def ob_convert(
         if plane_distance(xi, ob, b) >= 0.0:
             kind[i] = FLUID  # keeps m, rho, u (docs/open-boundaries.md#inlet)
             wp.atomic_add(counts, 1, 1)
-            wp.atomic_add(masses, 0, mass[i])
+            wp.atomic_add(masses, 0 * MAX_PH + phase[i], mass[i])
             wp.atomic_add(counts, 5, 1)
             slot = wp.atomic_add(counts, 0, 1)
             dst = n + slot
@@ -211,8 +212,8 @@ def ob_convert(
             kind[i] = DEAD
             wp.atomic_add(counts, 6, 1)
             wp.atomic_add(counts, 4, 1)
-            wp.atomic_add(masses, 1, mass[i])
-            wp.atomic_add(masses, 3, mass[i])
+            wp.atomic_add(masses, 1 * MAX_PH + phase[i], mass[i])
+            wp.atomic_add(masses, 3 * MAX_PH + phase[i], mass[i])
             return
         for b in range(ob.count):
             if ob.kind[b] == OB_OUTLET:
@@ -221,7 +222,7 @@ def ob_convert(
                         kind[i] = OUTLET
                         obid[i] = b
                         wp.atomic_add(counts, 2, 1)
-                        wp.atomic_add(masses, 1, mass[i])
+                        wp.atomic_add(masses, 1 * MAX_PH + phase[i], mass[i])
         if kind[i] == FLUID:
             wp.atomic_add(counts, 5, 1)
         return
@@ -231,11 +232,11 @@ def ob_convert(
         if s > ob.length[b] or not in_section(xi, ob, b):
             kind[i] = DEAD
             wp.atomic_add(counts, 4, 1)
-            wp.atomic_add(masses, 3, mass[i])
+            wp.atomic_add(masses, 3 * MAX_PH + phase[i], mass[i])
         elif s < 0.0:  # came back through the plane: fluid again
             kind[i] = FLUID
             wp.atomic_add(counts, 3, 1)
-            wp.atomic_add(masses, 2, mass[i])
+            wp.atomic_add(masses, 2 * MAX_PH + phase[i], mass[i])
             wp.atomic_add(counts, 5, 1)
 
 

@@ -16,7 +16,10 @@ jet_metrics.py for the definitions):
     q_volume [m^3]                            sum m / rho over the fluid with Q > 200 1/s^2 (the seed's iso-value)
     mass_imbalance                            (m(t) - m(0) - (m_in - m_out)) / m(0), m the fluid mass; m(0) from
                                               the output at t = 0, or for a restarted run m - (m_in - m_out) at its
-                                              first output (mass_imbalance_since gives that time)"""
+                                              first output (mass_imbalance_since gives that time)
+    mass_imbalance_by_phase                   phases = 2: the same per phase (the open boundaries' per-phase sums
+                                              mass_*_by_phase), each over the m(0) of all fluid
+    air_particles, air_below_surface, air_volume_fraction_below_surface   phases = 2"""
 import math
 
 import numpy as np
@@ -131,12 +134,22 @@ def build(resolution=None, model_overrides=None, phases=1, H_J=0.4, U=1.5, depth
                "mass_in_total": m_in, "mass_out_total": m_out, "inflow_rate": rate_in, "outflow_rate": rate_out}
         out.update(jet_measures(snap, f, x, v, m_, pool, t, m_in, m_out))
         if phases == 2:
+            out["mass_imbalance_by_phase"] = phase_imbalance(snap, m_, ph, t)
             air = ph == 1
             below = air & (x[:, 2] < level - 2 * dx) & (x[:, 0] >= 0) & (x[:, 0] <= Lx)
             out["air_particles"] = int(air.sum())
             out["air_below_surface"] = int(below.sum())
             out["air_volume_fraction_below_surface"] = float(below.sum() / max(1, (pool & (x[:, 2] < level)).sum()))
         return out
+
+    def phase_imbalance(snap, m_, ph, t):
+        """(m_chi(t) - m_chi(0) - (in_chi - out_chi + back_chi)) / m(0) per phase (m(0): all fluid at the first output)"""
+        flux = [np.asarray(snap.get(f"mass_{k}_by_phase", np.zeros(phases)), np.float64) for k in ("in", "out", "back")]
+        net = flux[0] - flux[1] + flux[2]
+        m_ph = np.array([m_[ph == c].sum() for c in range(phases)])
+        if "m0_ph" not in prev:
+            prev["m0_ph"] = m_ph - net
+        return ((m_ph - prev["m0_ph"] - net) / max(float(prev["m0_ph"].sum()), 1e-300)).tolist()
 
     def jet_measures(snap, f, x, v, m_, in_plan, t, m_in, m_out):
         jet = jm.jet_water(snap, jm.inlet_indices(snap, inlet_fallback))[f]

@@ -21,6 +21,7 @@ from .run_rules import API, check_same_arguments, check_same_model, check_same_s
 from .snapshot import particleset_from_snapshot
 
 OB_TOTALS = ("mass_in_total", "mass_out_total", "mass_back_total", "mass_deleted_total")
+OB_PHASE_TOTALS = ("mass_in_by_phase", "mass_out_by_phase", "mass_back_by_phase", "mass_deleted_by_phase")
 RECORDED = ("t_end", "output_every", "dt_last", "dt_last_nonzero", "next_id")
 
 
@@ -70,7 +71,9 @@ def load_restart(restart, built, scene, scene_arguments, resume, restart_model, 
         idx = [k for k, _ in run_snapshot_files(out_dir)]
         base = max(idx) + 1 if idx else 0
     return RestartPoint(pset, t0, step0, base, {k: snap[k] for k in RECORDED if k in snap},
-                        {k: float(snap.get(k, 0.0)) for k in OB_TOTALS}, scene_arguments)
+                        {**{k: float(snap.get(k, 0.0)) for k in OB_TOTALS},
+                         **{k: [float(v) for v in np.atleast_1d(snap[k])] for k in OB_PHASE_TOTALS if k in snap}},
+                        scene_arguments)
 
 
 def _changed_model(model, changes):

@@ -482,6 +482,8 @@ class Simulation:
         self._n_fluid = upd["n_fluid"]
         for k in ("mass_in", "mass_out", "mass_back", "mass_deleted"):
             self.ob_totals[k + "_total"] += upd[k]
+            prev = list(self.ob_totals.get(k + "_by_phase") or [0.0] * len(upd[k + "_by_phase"]))
+            self.ob_totals[k + "_by_phase"] = [a + b for a, b in zip(prev, upd[k + "_by_phase"], strict=True)]
         self.ob_last = upd
         if upd["left_domain"]:
             self._note(f"t={self._time:.6g} s: {upd['left_domain']} fluid particle(s) past the domain box removed as "

@@ -98,6 +98,8 @@ ATTRS = (
                          "snapshots from output_index + 1"),
     ("open_boundaries", "", "JSON list of warp_sph.OpenBoundary"), ("mass_in_total", "kg", "open boundaries"),
     ("mass_out_total", "kg", ""), ("mass_back_total", "kg", ""), ("mass_deleted_total", "kg", ""),
+    ("mass_in_by_phase", "kg", "the same per phase id"), ("mass_out_by_phase", "kg", ""), ("mass_back_by_phase", "kg", ""),
+    ("mass_deleted_by_phase", "kg", ""),
     ("ftle_window", "s", "warp-sph post --ftle: the actual t1 - t0"), ("ftle_backward_window", "s", ""),
     ("output_every", "s", "run: what a restart or resume continues with"), ("t_end", "s", ""),
     ("dt_last", "s", "the last step as the host saw it at the last check"), ("dt_last_nonzero", "s", ""),

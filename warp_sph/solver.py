@@ -416,7 +416,9 @@ class Solver:
                                       st.phase, st.id, st.obid, st.wall_mirror, self.ob, self.prm,
                                       sc.ob_counts, sc.ob_masses], device=dev)
         counts = sc.ob_counts.numpy().astype(np.int64)
-        masses = sc.ob_masses.numpy().astype(np.float64)
+        by_phase = sc.ob_masses.numpy().astype(np.float64).reshape(obk.N_MASS, obk.MAX_PH)
+        by_phase = by_phase[:, : self.pset.model.n_phases]
+        masses = by_phase.sum(axis=1)
         spawned = int(counts[0])
         if n + spawned > self.capacity:
             raise CapacityError(
@@ -439,6 +441,8 @@ class Solver:
         out = {k: int(c) for k, c in zip(names, counts, strict=True)}
         out.update(mass_in=float(masses[0]), mass_out=float(masses[1]), mass_back=float(masses[2]),
                    mass_deleted=float(masses[3]), n=self.n)
+        for k, name in enumerate(("mass_in", "mass_out", "mass_back", "mass_deleted")):
+            out[name + "_by_phase"] = by_phase[k].tolist()
         return out
 
     def refresh(self):

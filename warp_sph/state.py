@@ -5,7 +5,7 @@ import numpy as np
 import warp as wp
 
 from warp_sph.kernels.fields import Gradients, Particles
-from warp_sph.kernels.open_boundary import N_COUNT, N_MASS
+from warp_sph.kernels.open_boundary import MAX_PH, N_COUNT, N_MASS
 
 ERR_RHO_RESET = [1.0e30, -1.0e30]  # err_rho before any out-of-bounds density
 
@@ -99,7 +99,7 @@ class Scratch:
         # shifting scale near open-boundary buffers (kernels/open_boundary.py); open boundaries only
         self.shift_scale = wp.zeros(n if open_boundaries else 1, dtype=float, device=device)
         self.ob_counts = wp.zeros(N_COUNT, dtype=wp.int32, device=device)
-        self.ob_masses = wp.zeros(N_MASS, dtype=float, device=device)
+        self.ob_masses = wp.zeros(N_MASS * MAX_PH, dtype=float, device=device)
         self.lam = z(float)
         self.nrm = z(wp.vec3)
         self.nrm_raw = z(wp.vec3)

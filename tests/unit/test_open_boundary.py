@@ -191,3 +191,19 @@ def test_fluid_leaving_a_closed_domain_is_a_blow_up():
     st.v.assign(v)
     with pytest.raises(ws.SimulationBlowUp, match="left the domain"):
         sim.run(t_end=0.05, output_every=0.05)
+
+
+def test_davinci_jet_two_phase_mass_balance_per_phase():
+    """Each phase's mass follows its own inflow and outflow through the open boundaries (the per-phase sums of the
+    conversions) to round-off: |imbalance| < 1e-6 of the fluid mass per phase."""
+    scene = scenes.load("davinci_jet", resolution=4, phases=2)
+    sim = ws.Simulation(scene, device="cpu", quiet=True)
+    sim.run(t_end=0.06, output_every=0.02)
+    hist = sim.metrics_history
+    assert len(hist) >= 3
+    for m in hist:
+        assert len(m["mass_imbalance_by_phase"]) == 2
+        assert max(abs(v) for v in m["mass_imbalance_by_phase"]) < 1e-6, m["mass_imbalance_by_phase"]
+    tot = sim.ob_totals
+    assert tot["mass_in_by_phase"][1] > 0  # air came in through the inlet
+    assert sum(tot["mass_in_by_phase"]) == pytest.approx(tot["mass_in_total"], rel=1e-9)
