@@ -267,3 +267,19 @@ def test_background_pressure_rule():
     for bad in (-1.0, float("nan"), "high", True):
         with pytest.raises(ws.ConfigError, match="background_pressure"):
             ws.Model(background_pressure=bad)
+
+
+def test_light_phase_blow_up_bound_is_phase_0s_pressure_bound():
+    # a further phase's upper bound on rho/rho0: the density its own Tait EOS reaches at the pressure of phase 0's
+    # bound (docs/decisions/021-impedance-interface-by-default.md): water 1.25 at c0 = 40 m/s is 8.6e5 Pa, which air
+    # (rho0 1.2, gamma 1.4, c0 = 4.3 x 40) reaches at 12.7 x its rest density
+    from warp_sph.resolve import upper_density_bounds
+
+    m = ws.Model(c0=40.0, phases=(ws.Phase(rho0=1.2, gamma=1.4),))
+    p_hi = 1000.0 * 40.0**2 / 7.0 * (1.25**7 - 1.0)
+    ca = 4.3 * 40.0
+    expected = (1.0 + p_hi * 1.4 / (1.2 * ca * ca)) ** (1.0 / 1.4)
+    assert upper_density_bounds(m) == pytest.approx([1.25, expected])
+    assert expected > 10.0
+    same = ws.Model(c0=40.0, phases=(ws.Phase(rho0=1000.0, gamma=7.0, c0=40.0),))
+    assert upper_density_bounds(same) == pytest.approx([1.25, 1.25])  # the same fluid: the same bound
