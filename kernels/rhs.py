@@ -129,7 +129,7 @@ def advection_terms(cfg: PassConfig):
                 a.force += shifting_momentum_divergence(rho_i, ui, duj - dui, gW, V_j)
         if wp.static(MULTI):
             if not same:  # eq. (6): repulsion between the phases (docs/model.md#multiphase)
-                a.force += interface_repulsion(prm.eps_int, a.pi - prm.p_bg, c.p[j], gW, V_j)  # gauge p
+                a.force += interface_repulsion(prm.eps_int, a.pi, c.p[j] + prm.p_bg, gW, V_j)  # at the level
         return a
 
     return terms

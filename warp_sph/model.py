@@ -205,7 +205,7 @@ class Model:
     # "auto" = "first" under interface_pressure "impedance" (solver.switch_further_phases)
     tensile_switch_phases: str = "auto"
     # the pressure level p_b of the pair forces [Pa] (docs/multiphase-step.md#background, decision 021): the momentum
-    # pairs take p + p_b, the interface repulsion (eq. 6) the gauge p.  An enclosed flow's pressure level is free;
+    # pairs and the interface repulsion (eq. 6) take p + p_b.  An enclosed flow's pressure level is free;
     # at a level near 0 a light phase gets no push off a wall from its own pressure and leaks through it.  "auto" =
     # BACKGROUND_FRACTION max(rho_max |g| L_g, rho_max U_max^2) (L_g the walls' extent along g) for a gas-liquid
     # flow (GAS_LIQUID_RATIO) under the impedance interface without free surface or open boundary, else 0; a number
