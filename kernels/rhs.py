@@ -170,12 +170,13 @@ def pressure_term(cfg: PassConfig):
     def term(c: RhsCtx, a: RhsAcc, prm: SPHParams, j: int, fluid_j: bool, same: bool, rho_j: float, z_i: float,
              z_j: float, gW: wp.vec3, V_j: float):
         pi = a.pi
+        pj = c.p[j] + prm.p_bg  # both at the pair forces' pressure level (Model.background_pressure)
         cross = bool(False)
         if wp.static(MULTI and (WEIGHTED_INTERFACE or IMPEDANCE)):
             cross = not same
         if cross:
             if wp.static(IMPEDANCE):  # 2 p*, adjoint to the C1 weights
-                F_ij = impedance_pressure_sum(z_i, z_j, pi, c.p[j] + prm.p_bg)
+                F_ij = impedance_pressure_sum(z_i, z_j, pi, pj)
                 if a.use_switch != 0:
                     # the switch as within the phase: p_j + |p_i| = (p_j + p_i) + (|p_i| - p_i), the same
                     # constant added to every pair of i (so zeroth-order consistent); |p_i| inside 2 p* instead
@@ -183,9 +184,8 @@ def pressure_term(cfg: PassConfig):
                     F_ij += wp.abs(pi) - pi
                 a.force += pressure_force(F_ij, gW, V_j)
             else:  # Hu & Adams 2006 density-weighted pressure
-                a.force += pressure_force(density_weighted_pressure_sum(a.rho_i, pi, rho_j, c.p[j] + prm.p_bg), gW, V_j)
+                a.force += pressure_force(density_weighted_pressure_sum(a.rho_i, pi, rho_j, pj), gW, V_j)
         else:
-            pj = c.p[j] + prm.p_bg
             if wp.static(MULTI):
                 if not fluid_j and a.ci != 0:
                     pj = c.p_wall_other[j] + prm.p_bg  # the wall pressure extrapolated from this phase

@@ -5,7 +5,7 @@
 # checkpoint or last snapshot when there is one (a machine kept warm between calls keeps /tmp), else starts it; stops
 # at the wall limit with a checkpoint, so the pieces add up to the uninterrupted run.  Back under $OUT (at most 8 files): card.txt, the piece's log, its
 # summary.json, snapshot_stats.txt and, once per time of $FRAMES_AT reached (default "1.5 5.0"), frames_T.tar with
-# the renders of $VIEWS (default "slice,iso") and a mid-plane slab of the snapshot (benchmarks/gpu/slab.py).  Table last.
+# the renders of $VIEWS (default "slice,iso") and a mid-plane slab of the snapshot (benchmarks/gpu/slab.py, with $SLAB_ARGS).  Table last.
 set -uo pipefail
 res=$1; ph=$2; te=$3; wall=$4; shift 4
 out=${OUT:-gpu_out}; mkdir -p "$out"; d=${DVDIR:-/tmp/dv_${res}_${ph}}; mkdir -p "$d"
@@ -34,7 +34,7 @@ PY
 )
   [ -z "$snap" ] && continue
   k=$(basename "$snap" .h5 | sed 's/snapshot_0*//'); k=${k:-0}; fd=/tmp/frames_$T; rm -rf "$fd"; mkdir -p "$fd"
-  python3 benchmarks/gpu/slab.py "$snap" "$fd/slab_y_mid.h5"
+  python3 benchmarks/gpu/slab.py "$snap" "$fd/slab_y_mid.h5" ${SLAB_ARGS:-}
   python3 -m warp_sph.cli render "$d" --source hdf5 --view "${VIEWS:-slice,iso}" --frames "$k" --device "$dev" --out "$fd" --quiet
   tar -cf "$out/frames_$T.tar" -C /tmp "frames_$T" && touch "$d/frames_$T.done"
 done
