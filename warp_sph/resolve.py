@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 
 from .errors import ConfigError
-from .model import CFL_ACOUSTIC_MAX
+from .model import BACKGROUND_FRACTION, CFL_ACOUSTIC_MAX, GAS_LIQUID_RATIO
 
 
 @dataclass(frozen=True)
@@ -110,8 +110,6 @@ def background_pressure(model, pset) -> float:
     import numpy as np
 
     from warp_sph.kernels.enums import WALL_KINDS
-
-    from .model import BACKGROUND_FRACTION, GAS_LIQUID_RATIO
 
     if model.background_pressure != "auto":
         return float(model.background_pressure)
